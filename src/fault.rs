@@ -1,0 +1,153 @@
+//! Actuator faults (paper eqs. 14-17 and the kinds it names but leaves out), per actuator, each
+//! with an onset time. A fault maps the force the healthy actuator would deliver to the force
+//! that reaches the car.
+use crate::error::{finite, in_range, non_negative, positive, Result};
+
+/// What goes wrong with one actuator once the fault is active.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum FaultKind {
+    /// Healthy: delivers what it is asked.
+    None,
+    /// Partial loss of effectiveness `uf = δ u` (eq. 14), `δ ∈ [0, 1]`.
+    Gain {
+        /// Effectiveness `δ`.
+        effectiveness: f64,
+    },
+    /// Constant extra force `uf = u + bias` (constant deviation).
+    Bias {
+        /// The extra force, N.
+        force_n: f64,
+    },
+    /// Seized: the force stays at its value at the onset, whatever is commanded.
+    Stuck,
+    /// Dead actuator: `δ = 0`.
+    Dead,
+    /// On/off fault: during the first `duty` fraction of each `period_s` after onset the
+    /// actuator has effectiveness `effectiveness`, healthy for the rest of the period.
+    Intermittent {
+        /// Period, s.
+        period_s: f64,
+        /// Fraction of each period during which the fault acts, in (0, 1].
+        duty: f64,
+        /// Effectiveness while the fault acts, in [0, 1].
+        effectiveness: f64,
+    },
+}
+
+/// One actuator's fault: a kind and when it starts.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ActuatorFault {
+    /// The fault kind.
+    pub kind: FaultKind,
+    /// Onset time, s from the start of the episode.
+    pub onset_s: f64,
+}
+
+impl Default for ActuatorFault {
+    fn default() -> Self {
+        ActuatorFault { kind: FaultKind::None, onset_s: 0.0 }
+    }
+}
+
+impl ActuatorFault {
+    /// Check the fields; `axle` ("front"/"rear") prefixes the field names in errors.
+    pub fn validate(&self, axle: &str) -> Result<()> {
+        non_negative(&format!("{axle}.onset"), self.onset_s)?;
+        match self.kind {
+            FaultKind::None | FaultKind::Stuck | FaultKind::Dead => {}
+            FaultKind::Gain { effectiveness } => {
+                in_range(&format!("{axle}.effectiveness"), effectiveness, 0.0, 1.0)?;
+            }
+            FaultKind::Bias { force_n } => {
+                finite(&format!("{axle}.bias_n"), force_n)?;
+            }
+            FaultKind::Intermittent { period_s, duty, effectiveness } => {
+                positive(&format!("{axle}.period"), period_s)?;
+                in_range(&format!("{axle}.duty"), duty, f64::MIN_POSITIVE, 1.0)?;
+                in_range(&format!("{axle}.effectiveness"), effectiveness, 0.0, 1.0)?;
+            }
+        }
+        Ok(())
+    }
+
+    /// Whether the fault acts at time `t` (s).
+    #[inline]
+    pub fn is_active(&self, t: f64) -> bool {
+        if self.kind == FaultKind::None || t < self.onset_s {
+            return false;
+        }
+        match self.kind {
+            FaultKind::Intermittent { period_s, duty, .. } => {
+                let phase = ((t - self.onset_s) / period_s).fract();
+                phase < duty
+            }
+            _ => true,
+        }
+    }
+
+    /// Multiplicative effectiveness at time `t` (1 healthy, 0 no response to the command).
+    #[inline]
+    pub fn effectiveness(&self, t: f64) -> f64 {
+        if !self.is_active(t) {
+            return 1.0;
+        }
+        match self.kind {
+            FaultKind::None | FaultKind::Bias { .. } => 1.0,
+            FaultKind::Gain { effectiveness } | FaultKind::Intermittent { effectiveness, .. } => effectiveness,
+            FaultKind::Stuck | FaultKind::Dead => 0.0,
+        }
+    }
+}
+
+/// The faults of both actuators.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Fault {
+    /// Front actuator.
+    pub front: ActuatorFault,
+    /// Rear actuator.
+    pub rear: ActuatorFault,
+}
+
+impl Fault {
+    /// Check both actuators.
+    pub fn validate(&self) -> Result<()> {
+        self.front.validate("front")?;
+        self.rear.validate("rear")
+    }
+
+    /// The actuator faults as `[front, rear]`.
+    pub fn actuators(&self) -> [ActuatorFault; 2] {
+        [self.front, self.rear]
+    }
+}
+
+/// Runtime state of one actuator's fault: what a stuck actuator froze at.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct FaultState {
+    frozen: Option<f64>,
+}
+
+impl FaultState {
+    /// Forget the frozen force (episode reset).
+    pub fn reset(&mut self) {
+        self.frozen = None;
+    }
+
+    /// The force that reaches the car at time `t` (s) when the healthy actuator delivers `force`
+    /// (N); the result is clipped to `±limit` (N), the actuator's physical range.
+    #[inline]
+    pub fn apply(&mut self, fault: &ActuatorFault, t: f64, force: f64, limit: f64) -> f64 {
+        if !fault.is_active(t) {
+            return force;
+        }
+        let out = match fault.kind {
+            FaultKind::None => force,
+            FaultKind::Gain { .. } | FaultKind::Dead | FaultKind::Intermittent { .. } => {
+                fault.effectiveness(t) * force
+            }
+            FaultKind::Bias { force_n } => force + force_n,
+            FaultKind::Stuck => *self.frozen.get_or_insert(force),
+        };
+        out.clamp(-limit, limit)
+    }
+}

@@ -1,0 +1,23 @@
+//! halfcar: a nonlinear half car (body heave and pitch, two unsprung masses, cubic springs,
+//! quadratic dampers, tires) on random ISO 8608 roads, with actuator faults.
+//!
+//! The numerical core has no Python in it; the bindings live in [`python`] behind the
+//! `python` feature.
+#![warn(missing_docs)]
+
+pub mod actuator;
+pub mod car;
+pub mod error;
+pub mod fault;
+pub mod iso2631;
+pub mod linear;
+pub mod metrics;
+pub mod params;
+pub mod plant;
+pub mod road;
+pub mod sim;
+
+#[cfg(feature = "python")]
+pub mod python;
+
+pub use error::{Error, Result};

@@ -1,0 +1,109 @@
+//! Running RMS of the paper's six indicators (eq. 44), ISO 2631-1 Wk-weighted body acceleration,
+//! travel-limit hits, tire lift-off and peak force.
+use crate::iso2631::WkFilter;
+use crate::plant::Outputs;
+
+/// Names of the six indicators, in the order of [`indicators`].
+pub const INDICATORS: [&str; 6] =
+    ["body_acc", "pitch_acc", "defl_front", "defl_rear", "tire_load_front", "tire_load_rear"];
+
+/// The six indicators of one instant: body acc (m/s²), pitch acc (rad/s²), front and rear
+/// deflection (m), front and rear dynamic tire load (N).
+#[inline]
+pub fn indicators(o: &Outputs) -> [f64; 6] {
+    [o.body_acc, o.pitch_acc, o.deflection[0], o.deflection[1], o.tire_load[0], o.tire_load[1]]
+}
+
+/// Accumulators over one run or episode.
+#[derive(Debug, Clone)]
+pub struct Metrics {
+    sum_sq: [f64; 6],
+    wk: WkFilter,
+    wk_sum_sq: f64,
+    samples: u64,
+    travel_hits: [u32; 2],
+    beyond_travel: [bool; 2],
+    liftoff_steps: [u32; 2],
+    peak_force: [f64; 2],
+}
+
+/// A snapshot of [`Metrics`].
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Summary {
+    /// RMS of the six indicators, in the order of [`INDICATORS`] (SI units).
+    pub rms: [f64; 6],
+    /// RMS of Wk-weighted body acceleration, m/s².
+    pub body_acc_wk: f64,
+    /// Number of times each suspension went beyond its travel limit (rising edges).
+    pub travel_hits: [u32; 2],
+    /// Plant steps during which each tire carried no load (dynamic load below −static load).
+    pub liftoff_steps: [u32; 2],
+    /// Largest delivered actuator force magnitude, N.
+    pub peak_force: [f64; 2],
+    /// Number of samples accumulated.
+    pub samples: u64,
+}
+
+impl Metrics {
+    /// Empty accumulators for samples every `dt` (s).
+    pub fn new(dt: f64) -> Self {
+        Metrics {
+            sum_sq: [0.0; 6],
+            wk: WkFilter::new(dt),
+            wk_sum_sq: 0.0,
+            samples: 0,
+            travel_hits: [0; 2],
+            beyond_travel: [false; 2],
+            liftoff_steps: [0; 2],
+            peak_force: [0.0; 2],
+        }
+    }
+
+    /// Empty the accumulators.
+    pub fn reset(&mut self) {
+        let wk = self.wk.clone();
+        *self = Metrics { wk, ..Metrics::new(self.wk.dt()) };
+        self.wk.reset();
+    }
+
+    /// Add one plant step: outputs `o`, delivered force `force` (N), the travel limit (m) and
+    /// the static tire loads (N).
+    #[inline]
+    pub fn record(&mut self, o: &Outputs, force: [f64; 2], travel_limit: f64, static_load: [f64; 2]) {
+        for (acc, v) in self.sum_sq.iter_mut().zip(indicators(o)) {
+            *acc += v * v;
+        }
+        let weighted = self.wk.step(o.body_acc);
+        self.wk_sum_sq += weighted * weighted;
+        self.samples += 1;
+        for i in 0..2 {
+            let beyond = o.deflection[i].abs() > travel_limit;
+            if beyond && !self.beyond_travel[i] {
+                self.travel_hits[i] += 1;
+            }
+            self.beyond_travel[i] = beyond;
+            if o.tire_load[i] < -static_load[i] {
+                self.liftoff_steps[i] += 1;
+            }
+            self.peak_force[i] = self.peak_force[i].max(force[i].abs());
+        }
+    }
+
+    /// Whether suspension `i` is beyond its travel limit at the last sample.
+    pub fn beyond_travel(&self) -> [bool; 2] {
+        self.beyond_travel
+    }
+
+    /// The figures so far.
+    pub fn summary(&self) -> Summary {
+        let n = self.samples.max(1) as f64;
+        Summary {
+            rms: self.sum_sq.map(|s| (s / n).sqrt()),
+            body_acc_wk: (self.wk_sum_sq / n).sqrt(),
+            travel_hits: self.travel_hits,
+            liftoff_steps: self.liftoff_steps,
+            peak_force: self.peak_force,
+            samples: self.samples,
+        }
+    }
+}

@@ -1,0 +1,370 @@
+//! Road inputs: ISO 8608 random roads, the paper's literal form, bumps and potholes, flat, and
+//! replayed profiles. The rear wheel sees the front input delayed by `(a+b)/v`, same realisation.
+use std::sync::Arc;
+
+use rand::SeedableRng;
+use rand_distr::{Distribution, StandardNormal};
+use rand_pcg::Pcg64;
+
+use crate::error::{finite, positive, Error, Result};
+
+/// ISO 8608 reference spatial frequency `n0`, cycles/m.
+pub const ISO_N0: f64 = 0.1;
+/// Default low cut-off spatial frequency `n00` of the filtered white noise, cycles/m.
+pub const ISO_N00: f64 = 0.011;
+/// ISO 8608 classes A–H: geometric mean `Gd(n0)` of each class, m³.
+pub const ISO_CLASSES: [(char, f64); 8] = [
+    ('A', 16e-6),
+    ('B', 64e-6),
+    ('C', 256e-6),
+    ('D', 1024e-6),
+    ('E', 4096e-6),
+    ('F', 16384e-6),
+    ('G', 65536e-6),
+    ('H', 262144e-6),
+];
+
+/// `Gd(n0)` (m³) of the ISO 8608 class named by one letter A–H (case-insensitive).
+pub fn iso_class_roughness(class: &str) -> Result<f64> {
+    let upper = class.trim().to_ascii_uppercase();
+    ISO_CLASSES
+        .iter()
+        .find(|(c, _)| upper.len() == 1 && upper.starts_with(*c))
+        .map(|(_, g)| *g)
+        .ok_or_else(|| Error::invalid("road_class", class, "one of A, B, C, D, E, F, G, H"))
+}
+
+/// What road a car drives on. Every kind carries the speed, which sets the rear delay.
+#[derive(Debug, Clone, PartialEq)]
+pub enum RoadSpec {
+    /// Perfectly flat road.
+    Flat {
+        /// Vehicle speed, m/s.
+        speed_mps: f64,
+    },
+    /// ISO 8608 random road as filtered white noise,
+    /// `żg = −2π n00 v zg + 2π n0 √(Gd v / 2) w(t)`, whose one-sided displacement PSD is
+    /// `Gd (n0/n)²` above `n00` (paper-notes R1–R3). With `two_sided` the gain is
+    /// `2π n0 √(Gd v)`, as much of the suspension literature writes it: the one-sided PSD is then
+    /// `2 Gd (n0/n)²` and every RMS figure is √2 larger.
+    Iso8608 {
+        /// `Gd(n0)`, m³.
+        roughness: f64,
+        /// Vehicle speed, m/s.
+        speed_mps: f64,
+        /// Reference spatial frequency `n0`, cycles/m.
+        n0: f64,
+        /// Low cut-off spatial frequency `n00`, cycles/m.
+        n00: f64,
+        /// Read `Gd` as a two-sided PSD level (gain `2π n0 √(Gd v)`).
+        two_sided: bool,
+    },
+    /// The paper's literal eq. 1 with its sign corrected: `żg = −2π f0 zg + 2π √(G0 v) w(t)`
+    /// (no `n0` factor: about 10× rougher than the ISO class of the same `G0`).
+    Literal {
+        /// `G0`, m³.
+        roughness: f64,
+        /// Low cut-off frequency `f0`, Hz.
+        f0_hz: f64,
+        /// Vehicle speed, m/s.
+        speed_mps: f64,
+    },
+    /// Raised-cosine bump `z = h/2 (1 − cos(2π v (t − t0)/L))` for `0 ≤ v (t − t0) ≤ L`
+    /// (negative `h` is a pothole).
+    Bump {
+        /// Height `h`, m (negative for a pothole).
+        height_m: f64,
+        /// Length `L` along the road, m.
+        length_m: f64,
+        /// Time `t0` at which the front wheel reaches it, s.
+        start_s: f64,
+        /// Vehicle speed, m/s.
+        speed_mps: f64,
+    },
+    /// A replayed profile sampled every `dt` (s), starting at t = 0.
+    Profile {
+        /// Front heights, m.
+        front: Arc<[f64]>,
+        /// Rear heights, m; `None` = the front delayed by `(a+b)/v`.
+        rear: Option<Arc<[f64]>>,
+        /// Sample period, s.
+        dt: f64,
+        /// Vehicle speed, m/s (sets the rear delay).
+        speed_mps: f64,
+    },
+}
+
+impl RoadSpec {
+    /// ISO 8608 road of class `class` (A–H) at `speed_mps`.
+    pub fn iso8608(class: &str, speed_mps: f64) -> Result<Self> {
+        let spec = RoadSpec::Iso8608 { roughness: iso_class_roughness(class)?,
+            speed_mps,
+            n0: ISO_N0,
+            n00: ISO_N00,
+            two_sided: false,
+        };
+        spec.validate()?;
+        Ok(spec)
+    }
+
+    /// Vehicle speed, m/s.
+    pub fn speed_mps(&self) -> f64 {
+        match self {
+            RoadSpec::Flat { speed_mps }
+            | RoadSpec::Iso8608 { speed_mps, .. }
+            | RoadSpec::Literal { speed_mps, .. }
+            | RoadSpec::Bump { speed_mps, .. }
+            | RoadSpec::Profile { speed_mps, .. } => *speed_mps,
+        }
+    }
+
+    /// Check every field.
+    pub fn validate(&self) -> Result<()> {
+        positive("speed_mps", self.speed_mps())?;
+        match self {
+            RoadSpec::Flat { .. } => {}
+            RoadSpec::Iso8608 { roughness, n0, n00, .. } => {
+                positive("roughness", *roughness)?;
+                positive("n0", *n0)?;
+                positive("n00", *n00)?;
+            }
+            RoadSpec::Literal { roughness, f0_hz, .. } => {
+                positive("roughness", *roughness)?;
+                positive("f0_hz", *f0_hz)?;
+            }
+            RoadSpec::Bump { height_m, length_m, start_s, .. } => {
+                finite("height_m", *height_m)?;
+                positive("length_m", *length_m)?;
+                finite("start_s", *start_s)?;
+            }
+            RoadSpec::Profile { front, rear, dt, .. } => {
+                positive("dt", *dt)?;
+                check_profile("front", front)?;
+                if let Some(rear) = rear {
+                    check_profile("rear", rear)?;
+                    if rear.len() != front.len() {
+                        return Err(Error::range(
+                            "rear",
+                            rear.len() as f64,
+                            format!("the same length as front ({} samples)", front.len()),
+                        ));
+                    }
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// The time span the road is defined over, s (`inf` for generated roads).
+    pub fn duration(&self) -> f64 {
+        match self {
+            RoadSpec::Profile { front, dt, .. } => (front.len() - 1) as f64 * dt,
+            _ => f64::INFINITY,
+        }
+    }
+
+    /// `Ok` when the road covers `duration` seconds of driving.
+    pub fn check_covers(&self, duration: f64) -> Result<()> {
+        let have = self.duration();
+        if have + 1e-9 < duration {
+            return Err(Error::range(
+                "road profile duration (s)",
+                have,
+                format!(">= the simulated duration {duration} s"),
+            ));
+        }
+        Ok(())
+    }
+}
+
+fn check_profile(field: &str, heights: &[f64]) -> Result<()> {
+    if heights.len() < 2 {
+        return Err(Error::range(field, heights.len() as f64, "at least 2 samples"));
+    }
+    if let Some((i, v)) = heights.iter().enumerate().find(|(_, v)| !v.is_finite()) {
+        return Err(Error::range(&format!("{field}[{i}]"), *v, "a finite height in m"));
+    }
+    Ok(())
+}
+
+/// First-order Gauss–Markov (Ornstein–Uhlenbeck) process `ż = −a z + √q w(t)`, sampled exactly.
+#[derive(Debug, Clone)]
+struct FilteredNoise {
+    decay: f64,
+    sigma: f64,
+    z: f64,
+}
+
+impl FilteredNoise {
+    /// Pole `a` (1/s), white-noise intensity `q` (m²/s), sample period `dt` (s).
+    fn new(a: f64, q: f64, dt: f64) -> Self {
+        let decay = (-a * dt).exp();
+        let sigma = (q * (1.0 - decay * decay) / (2.0 * a)).sqrt();
+        FilteredNoise { decay, sigma, z: 0.0 }
+    }
+
+    fn next(&mut self, rng: &mut Pcg64) -> f64 {
+        let xi: f64 = StandardNormal.sample(rng);
+        self.z = self.decay * self.z + self.sigma * xi;
+        self.z
+    }
+}
+
+#[derive(Debug, Clone)]
+enum Source {
+    Flat,
+    Noise(FilteredNoise),
+    Bump { height: f64, length: f64, start: f64, speed: f64 },
+    Samples(Arc<[f64]>),
+}
+
+/// One car's road while it drives: front heights sample by sample at the plant step, and the
+/// rear heights from a delay line of the front. No allocation per step.
+#[derive(Debug, Clone)]
+pub struct RoadState {
+    source: Source,
+    rear_samples: Option<Arc<[f64]>>,
+    rng: Pcg64,
+    dt: f64,
+    step: usize,
+    /// Front heights of the last `history.len()` steps, a ring indexed by step.
+    history: Vec<f64>,
+    /// Rear delay in plant steps, split into whole steps and a fraction.
+    delay_steps: usize,
+    delay_frac: f64,
+    front: f64,
+    rear: f64,
+}
+
+/// Resample `heights` (period `from`) onto period `to` by linear interpolation, holding the last
+/// value past the end.
+pub fn resample(heights: &[f64], from: f64, to: f64) -> Vec<f64> {
+    let span = (heights.len() - 1) as f64 * from;
+    let n = (span / to + 1e-9).floor() as usize + 1;
+    (0..n)
+        .map(|k| {
+            let pos = k as f64 * to / from;
+            let i = (pos.floor() as usize).min(heights.len() - 1);
+            let frac = pos - i as f64;
+            match heights.get(i + 1) {
+                Some(next) => heights[i] + frac * (next - heights[i]),
+                None => heights[i],
+            }
+        })
+        .collect()
+}
+
+impl RoadState {
+    /// A road `spec` for a car of wheelbase `wheelbase` (m), sampled at the plant step `dt` (s),
+    /// with random stream `seed`. `spec` must have been validated.
+    pub fn new(spec: &RoadSpec, wheelbase: f64, dt: f64, seed: u64) -> Self {
+        let speed = spec.speed_mps();
+        let two_pi = 2.0 * std::f64::consts::PI;
+        let mut rear_samples = None;
+        let source = match spec {
+            RoadSpec::Flat { .. } => Source::Flat,
+            RoadSpec::Iso8608 { roughness, n0, n00, two_sided, .. } => {
+                let gain = two_pi * n0;
+                let intensity = gain * gain * roughness * speed / if *two_sided { 1.0 } else { 2.0 };
+                Source::Noise(FilteredNoise::new(two_pi * n00 * speed, intensity, dt))
+            }
+            RoadSpec::Literal { roughness, f0_hz, .. } => {
+                Source::Noise(FilteredNoise::new(two_pi * f0_hz, two_pi * two_pi * roughness * speed, dt))
+            }
+            RoadSpec::Bump { height_m, length_m, start_s, .. } => {
+                Source::Bump { height: *height_m, length: *length_m, start: *start_s, speed }
+            }
+            RoadSpec::Profile { front, rear, dt: from, .. } => {
+                rear_samples = rear.as_ref().map(|r| Arc::from(resample(r, *from, dt)));
+                Source::Samples(Arc::from(resample(front, *from, dt)))
+            }
+        };
+        let delay = wheelbase / speed / dt;
+        let delay_steps = delay.floor() as usize;
+        let mut road = RoadState {
+            source,
+            rear_samples,
+            rng: Pcg64::seed_from_u64(seed),
+            dt,
+            step: 0,
+            history: vec![0.0; delay_steps + 2],
+            delay_steps,
+            delay_frac: delay - delay_steps as f64,
+            front: 0.0,
+            rear: 0.0,
+        };
+        road.reset(seed);
+        road
+    }
+
+    /// Back to t = 0 with a fresh random stream `seed`.
+    pub fn reset(&mut self, seed: u64) {
+        self.rng = Pcg64::seed_from_u64(seed);
+        if let Source::Noise(noise) = &mut self.source {
+            noise.z = 0.0;
+        }
+        self.history.fill(0.0);
+        self.step = 0;
+        self.front = self.front_at(0);
+        self.history[0] = self.front;
+        self.rear = self.rear_at(0);
+    }
+
+    fn front_at(&mut self, step: usize) -> f64 {
+        match &mut self.source {
+            Source::Flat => 0.0,
+            Source::Noise(noise) => {
+                if step == 0 {
+                    0.0
+                } else {
+                    noise.next(&mut self.rng)
+                }
+            }
+            Source::Bump { height, length, start, speed } => {
+                let s = *speed * (step as f64 * self.dt - *start);
+                if (0.0..=*length).contains(&s) {
+                    0.5 * *height * (1.0 - (2.0 * std::f64::consts::PI * s / *length).cos())
+                } else {
+                    0.0
+                }
+            }
+            Source::Samples(samples) => samples[step.min(samples.len() - 1)],
+        }
+    }
+
+    /// Front height `delay` steps ago (0 before t = 0), from the ring.
+    fn front_ago(&self, ago: usize) -> f64 {
+        if ago > self.step {
+            0.0
+        } else {
+            self.history[(self.step - ago) % self.history.len()]
+        }
+    }
+
+    fn rear_at(&self, step: usize) -> f64 {
+        if let Some(rear) = &self.rear_samples {
+            return rear[step.min(rear.len() - 1)];
+        }
+        // Linear interpolation between the front samples that bracket t − (a+b)/v.
+        let newer = self.front_ago(self.delay_steps);
+        let older = self.front_ago(self.delay_steps + 1);
+        newer + self.delay_frac * (older - newer)
+    }
+
+    /// Heights `[front, rear]` (m) at the current step.
+    #[inline]
+    pub fn heights(&self) -> [f64; 2] {
+        [self.front, self.rear]
+    }
+
+    /// Advance one plant step and return the new heights `[front, rear]` (m).
+    #[inline]
+    pub fn advance(&mut self) -> [f64; 2] {
+        self.step += 1;
+        self.front = self.front_at(self.step);
+        let len = self.history.len();
+        self.history[self.step % len] = self.front;
+        self.rear = self.rear_at(self.step);
+        [self.front, self.rear]
+    }
+}
