@@ -113,7 +113,8 @@ impl Car {
         let end = self.road.advance();
         self.state = plant::rk4_step(p, &self.state, start, end, force, self.dt);
         self.steps += 1;
-        let road = RoadInput { height: end, rate: [(end[0] - start[0]) / self.dt, (end[1] - start[1]) / self.dt] };
+        let road =
+            RoadInput { height: end, rate: [(end[0] - start[0]) / self.dt, (end[1] - start[1]) / self.dt] };
         let outputs = plant::outputs(p, &self.state, &road, force);
         self.metrics.record(&outputs, force, p.travel_limit, p.static_tire_load());
         self.last = StepRecord {

@@ -93,7 +93,9 @@ impl ActuatorFault {
         }
         match self.kind {
             FaultKind::None | FaultKind::Bias { .. } => 1.0,
-            FaultKind::Gain { effectiveness } | FaultKind::Intermittent { effectiveness, .. } => effectiveness,
+            FaultKind::Gain { effectiveness } | FaultKind::Intermittent { effectiveness, .. } => {
+                effectiveness
+            }
             FaultKind::Stuck | FaultKind::Dead => 0.0,
         }
     }

@@ -16,11 +16,7 @@ impl Biquad {
     fn bilinear(b: [f64; 3], a: [f64; 3], warp_rad_s: f64, dt: f64) -> Self {
         let c = warp_rad_s / (warp_rad_s * dt / 2.0).tan();
         let map = |p: [f64; 3]| {
-            [
-                p[0] + p[1] * c + p[2] * c * c,
-                2.0 * p[0] - 2.0 * p[2] * c * c,
-                p[0] - p[1] * c + p[2] * c * c,
-            ]
+            [p[0] + p[1] * c + p[2] * c * c, 2.0 * p[0] - 2.0 * p[2] * c * c, p[0] - p[1] * c + p[2] * c * c]
         };
         let (n, d) = (map(b), map(a));
         Biquad { n: [n[0] / d[0], n[1] / d[0], n[2] / d[0]], d: [d[1] / d[0], d[2] / d[0]], s: [0.0; 2] }

@@ -31,7 +31,9 @@ pub struct Mode {
 }
 
 /// Mass, damping and stiffness of the linear model in coordinates `[zs, φ, zu1, zu2]`.
-fn mck(p: &Params) -> (SMatrix<f64, 4, 4>, SMatrix<f64, 4, 4>, SMatrix<f64, 4, 4>, Matrix2<f64>, Matrix2<f64>) {
+fn mck(
+    p: &Params,
+) -> (SMatrix<f64, 4, 4>, SMatrix<f64, 4, 4>, SMatrix<f64, 4, 4>, Matrix2<f64>, Matrix2<f64>) {
     // Corner kinematics: [zs1, zs2] = T [zs, φ].
     let t = Matrix2::new(1.0, -p.a, 1.0, p.b);
     let block = |front: f64, rear: f64| {

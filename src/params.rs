@@ -199,8 +199,16 @@ impl Params {
             positive(name, self.get(name)?)?;
         }
         for name in [
-            "ksn_front", "ksn_rear", "cs_front", "cs_rear", "csn_front", "csn_rear", "ct_front", "ct_rear",
-            "actuator_tau", "gravity",
+            "ksn_front",
+            "ksn_rear",
+            "cs_front",
+            "cs_rear",
+            "csn_front",
+            "csn_rear",
+            "ct_front",
+            "ct_rear",
+            "actuator_tau",
+            "gravity",
         ] {
             non_negative(name, self.get(name)?)?;
         }

@@ -97,7 +97,8 @@ pub enum RoadSpec {
 impl RoadSpec {
     /// ISO 8608 road of class `class` (A–H) at `speed_mps`.
     pub fn iso8608(class: &str, speed_mps: f64) -> Result<Self> {
-        let spec = RoadSpec::Iso8608 { roughness: iso_class_roughness(class)?,
+        let spec = RoadSpec::Iso8608 {
+            roughness: iso_class_roughness(class)?,
             speed_mps,
             n0: ISO_N0,
             n00: ISO_N00,
