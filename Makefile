@@ -1,0 +1,39 @@
+# The two commands a newcomer needs: `make demo` (main job) and `make test` (all tests).
+# Both set up everything on a fresh machine: a venv in .venv with the package built by maturin.
+PY      := .venv/bin/python
+VENV    := VIRTUAL_ENV=$(CURDIR)/.venv PATH=$(CURDIR)/.venv/bin:$(PATH)
+EXTRAS  ?= test
+
+.PHONY: demo test lint rust-test py-test build bench clean
+
+.venv/.deps: pyproject.toml
+	python3 -m venv .venv
+	$(PY) -m pip install --quiet --upgrade pip
+	$(PY) -m pip install --quiet "maturin>=1.7,<2"
+	touch $@
+
+build: .venv/.deps
+	$(VENV) maturin develop --quiet --release --extras $(EXTRAS)
+
+demo: build
+	$(PY) -m halfcar_gym.demo
+
+lint: .venv/.deps build
+	cargo fmt --all -- --check
+	cargo clippy --all-targets --features python -- -D warnings
+	$(PY) -m ruff check envs agents tests
+	$(PY) -m ruff format --check envs agents tests
+
+rust-test:
+	cargo test --release
+
+py-test: build
+	$(PY) -m pytest -q
+
+test: lint rust-test py-test
+
+bench: build
+	cargo bench
+
+clean:
+	rm -rf .venv target
