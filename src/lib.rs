@@ -6,9 +6,13 @@
 #![warn(missing_docs)]
 
 pub mod actuator;
+pub mod batch;
 pub mod car;
+pub mod control;
+pub mod env;
 pub mod error;
 pub mod fault;
+pub mod fractional;
 pub mod iso2631;
 pub mod linear;
 pub mod metrics;

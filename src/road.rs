@@ -233,6 +233,8 @@ pub struct RoadState {
     /// Rear delay in plant steps, split into whole steps and a fraction.
     delay_steps: usize,
     delay_frac: f64,
+    /// Front height at t = 0, which the road holds before t = 0.
+    initial: f64,
     front: f64,
     rear: f64,
 }
@@ -291,6 +293,7 @@ impl RoadState {
             history: vec![0.0; delay_steps + 2],
             delay_steps,
             delay_frac: delay - delay_steps as f64,
+            initial: 0.0,
             front: 0.0,
             rear: 0.0,
         };
@@ -307,6 +310,7 @@ impl RoadState {
         self.history.fill(0.0);
         self.step = 0;
         self.front = self.front_at(0);
+        self.initial = self.front;
         self.history[0] = self.front;
         self.rear = self.rear_at(0);
     }
@@ -333,10 +337,10 @@ impl RoadState {
         }
     }
 
-    /// Front height `delay` steps ago (0 before t = 0), from the ring.
+    /// Front height `ago` steps ago, from the ring; before t = 0 the road holds its initial height.
     fn front_ago(&self, ago: usize) -> f64 {
         if ago > self.step {
-            0.0
+            self.initial
         } else {
             self.history[(self.step - ago) % self.history.len()]
         }

@@ -375,3 +375,30 @@ fn same_seed_is_bit_identical_and_seeds_differ() {
     a.reset(42, [0.0; STATE_DIM]);
     assert_eq!(go(&mut a), ra);
 }
+
+/// Passive car on class B at 60 km/h reproduces the reference RMS figures of the notes
+/// (body 0.9 m/s², pitch 0.37 rad/s², deflection 9 / 5.5 mm, tire load 1.2 kN) with the
+/// two-sided road gain, and the default one-sided ISO road gives about 1/√2 of them.
+#[test]
+fn passive_class_b_reproduces_reference_figures() {
+    let reference = [0.9, 0.37, 9e-3, 5.5e-3, 1200.0, 1200.0];
+    let v = 60.0 / 3.6;
+    let rms = |two_sided: bool| {
+        let road = RoadSpec::Iso8608 { roughness: 64e-6, speed_mps: v, n0: 0.1, n00: 0.011, two_sided };
+        let mut car = Car::new(Params::default(), &road, Fault::default(), DT, 2024).unwrap();
+        sim::run(&mut car, sim::step_count(150.0, DT), 10, false, |_| Ok::<_, ()>([0.0; 2])).unwrap().summary.rms
+    };
+    let (two, one) = (rms(true), rms(false));
+    for i in 0..6 {
+        println!(
+            "{:>16}: two-sided {:.4e} (reference {:.3e}, ratio {:.3}), one-sided/two-sided {:.4}",
+            halfcar::metrics::INDICATORS[i],
+            two[i],
+            reference[i],
+            two[i] / reference[i],
+            one[i] / two[i]
+        );
+        assert_relative_eq!(two[i], reference[i], max_relative = 0.15);
+        assert_relative_eq!(one[i] / two[i], std::f64::consts::FRAC_1_SQRT_2, max_relative = 0.03);
+    }
+}

@@ -72,7 +72,9 @@ def simulate(
         params=dict(params) if params is not None else None,
         control_period=control_period,
         record=record,
-        initial_state=None if initial_state is None else [float(v) for v in np.asarray(initial_state).ravel()],
+        initial_state=None
+        if initial_state is None
+        else [float(v) for v in np.asarray(initial_state).ravel()],
     )
     return SimulationResult(
         metrics=out["metrics"], series=out["series"], extra=out["extra"], diverged_at=out["diverged_at"]

@@ -4,10 +4,12 @@ use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 
 mod fault;
+mod fractional;
 mod linear;
 mod params;
 mod road;
 mod simulate;
+mod vector;
 
 /// Map a core error to `ValueError` with its message (which names the field and the range).
 pub(crate) fn to_py(err: crate::Error) -> PyErr {
@@ -20,11 +22,14 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<road::Road>()?;
     m.add_class::<road::RoadProfile>()?;
     m.add_class::<fault::Fault>()?;
+    m.add_class::<vector::VecCore>()?;
     m.add_function(wrap_pyfunction!(params::default_params, m)?)?;
     m.add_function(wrap_pyfunction!(linear::linearize, m)?)?;
     m.add_function(wrap_pyfunction!(linear::modes, m)?)?;
     m.add_function(wrap_pyfunction!(linear::wk_gain, m)?)?;
     m.add_function(wrap_pyfunction!(simulate::simulate, m)?)?;
+    m.add_function(wrap_pyfunction!(fractional::gl, m)?)?;
+    m.add_function(wrap_pyfunction!(fractional::oustaloup, m)?)?;
     m.add("INDICATORS", crate::metrics::INDICATORS.to_vec())?;
     m.add("STATE_NAMES", simulate::STATE_NAMES.to_vec())?;
     Ok(())

@@ -1,0 +1,216 @@
+//! N cars stepped together, writing straight into caller-provided flat buffers, with rayon
+//! across cars above a size threshold (on a dedicated thread pool) and next-step autoreset.
+//!
+//! Car `i` of a batch seeded `s` is bit-identical to a lone [`EnvCar`] seeded `s + i`, whatever
+//! the batch size or the number of threads: each car only ever touches its own state and rows.
+use std::sync::Arc;
+
+use rayon::prelude::*;
+
+use crate::env::{EnvCar, EnvConfig, StepResult, INFO_DIM};
+use crate::error::{Error, Result};
+use crate::fault::Fault;
+use crate::road::RoadSpec;
+
+/// Below this many cars a step runs on the calling thread.
+pub const PARALLEL_THRESHOLD: usize = 32;
+/// Smallest number of cars handed to one rayon task.
+const MIN_CARS_PER_TASK: usize = 8;
+
+/// Output rows of one step, `N` cars: `obs` N×D, `reward`, `terminated`, `truncated` N, `info`
+/// N×[`INFO_DIM`].
+#[derive(Debug)]
+pub struct StepBuffers<'a> {
+    /// Observations, row-major N×D.
+    pub obs: &'a mut [f32],
+    /// Rewards.
+    pub reward: &'a mut [f64],
+    /// Terminated flags.
+    pub terminated: &'a mut [bool],
+    /// Truncated flags.
+    pub truncated: &'a mut [bool],
+    /// Info values, row-major N×[`INFO_DIM`].
+    pub info: &'a mut [f64],
+}
+
+/// Cars of one vector environment.
+pub struct Batch {
+    cars: Vec<EnvCar>,
+    obs_dim: usize,
+    pool: Option<rayon::ThreadPool>,
+}
+
+impl std::fmt::Debug for Batch {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Batch").field("cars", &self.cars.len()).field("obs_dim", &self.obs_dim).finish()
+    }
+}
+
+fn check_len(field: &str, got: usize, want: usize) -> Result<()> {
+    if got == want {
+        Ok(())
+    } else {
+        Err(Error::range(field, got as f64, format!("length {want}")))
+    }
+}
+
+impl Batch {
+    /// `num_envs` cars of `cfg`, car `i` seeded `seed + i`, stepped on `num_threads` threads
+    /// (0 = one per core; 1 = always on the calling thread).
+    pub fn new(cfg: EnvConfig, num_envs: usize, num_threads: usize, seed: u64) -> Result<Self> {
+        if num_envs == 0 {
+            return Err(Error::range("num_envs", 0.0, ">= 1"));
+        }
+        cfg.validate()?;
+        let obs_dim = cfg.obs_dim();
+        let cfg = Arc::new(cfg);
+        let cars = (0..num_envs)
+            .map(|i| EnvCar::new(cfg.clone(), seed.wrapping_add(i as u64)))
+            .collect::<Result<Vec<_>>>()?;
+        let pool = if num_threads == 1 || num_envs < PARALLEL_THRESHOLD {
+            None
+        } else {
+            let pool = rayon::ThreadPoolBuilder::new()
+                .num_threads(num_threads)
+                .thread_name(|i| format!("halfcar-{i}"))
+                .build()
+                .map_err(|e| Error::invalid("num_threads", num_threads.to_string(), e.to_string()))?;
+            Some(pool)
+        };
+        Ok(Batch { cars, obs_dim, pool })
+    }
+
+    /// Number of cars.
+    pub fn len(&self) -> usize {
+        self.cars.len()
+    }
+
+    /// Whether there are no cars (never: `new` refuses 0).
+    pub fn is_empty(&self) -> bool {
+        self.cars.is_empty()
+    }
+
+    /// Observation length D.
+    pub fn obs_dim(&self) -> usize {
+        self.obs_dim
+    }
+
+    /// Threads a large step runs on (1 when stepped on the calling thread).
+    pub fn threads(&self) -> usize {
+        self.pool.as_ref().map_or(1, |p| p.current_num_threads())
+    }
+
+    /// The cars.
+    pub fn cars(&self) -> &[EnvCar] {
+        &self.cars
+    }
+
+    fn car_mut(&mut self, i: usize) -> Result<&mut EnvCar> {
+        let n = self.cars.len();
+        self.cars.get_mut(i).ok_or_else(|| Error::range("car index", i as f64, format!("[0, {n})")))
+    }
+
+    /// Car `i` drives on `road` from its next reset on.
+    pub fn set_road(&mut self, i: usize, road: RoadSpec) -> Result<()> {
+        self.car_mut(i)?.set_road(road)
+    }
+
+    /// Car `i` has faults `fault` from its next reset on.
+    pub fn set_fault(&mut self, i: usize, fault: Fault) -> Result<()> {
+        self.car_mut(i)?.set_fault(fault)
+    }
+
+    /// `Ok` when `actions` (N×2, row-major) are all finite; else an error naming the car.
+    pub fn check_actions(&self, actions: &[f64]) -> Result<()> {
+        check_len("actions", actions.len(), 2 * self.cars.len())?;
+        match actions.iter().position(|v| !v.is_finite()) {
+            None => Ok(()),
+            Some(k) => Err(Error::range(
+                format!("actions[{}][{}] (car {})", k / 2, k % 2, k / 2),
+                actions[k],
+                "a finite number (values are clipped to [-1, 1])",
+            )),
+        }
+    }
+
+    fn check_buffers(&self, out: &StepBuffers<'_>) -> Result<()> {
+        let n = self.cars.len();
+        check_len("obs buffer", out.obs.len(), n * self.obs_dim)?;
+        check_len("reward buffer", out.reward.len(), n)?;
+        check_len("terminated buffer", out.terminated.len(), n)?;
+        check_len("truncated buffer", out.truncated.len(), n)?;
+        check_len("info buffer", out.info.len(), n * INFO_DIM)
+    }
+
+    /// Reset the cars where `mask` is true (all when `None`): car `i` with `seed + i` when a seed
+    /// is given, else with its own next seed. Writes every car's observation and info.
+    pub fn reset(
+        &mut self,
+        seed: Option<u64>,
+        mask: Option<&[bool]>,
+        obs: &mut [f32],
+        info: &mut [f64],
+    ) -> Result<()> {
+        let n = self.cars.len();
+        if let Some(m) = mask {
+            check_len("reset_mask", m.len(), n)?;
+        }
+        check_len("obs buffer", obs.len(), n * self.obs_dim)?;
+        check_len("info buffer", info.len(), n * INFO_DIM)?;
+        let d = self.obs_dim;
+        for (i, car) in self.cars.iter_mut().enumerate() {
+            if mask.is_none_or(|m| m[i]) {
+                car.reset(seed.map(|s| s.wrapping_add(i as u64)));
+            }
+            car.observe(&mut obs[i * d..(i + 1) * d]);
+            car.info(&mut info[i * INFO_DIM..(i + 1) * INFO_DIM]);
+        }
+        Ok(())
+    }
+
+    /// One control period for every car under `actions` (N×2, row-major, checked with
+    /// [`Batch::check_actions`] first: nothing moves on error). A car whose episode ended on the
+    /// previous step is reset instead (next-step autoreset: action ignored, reward 0, flags false).
+    pub fn step(&mut self, actions: &[f64], out: StepBuffers<'_>) -> Result<()> {
+        self.check_actions(actions)?;
+        self.check_buffers(&out)?;
+        let d = self.obs_dim;
+        let one = |car: &mut EnvCar, a: &[f64], o: &mut [f32], inf: &mut [f64]| -> StepResult {
+            let r = car.step_autoreset([a[0], a[1]]);
+            car.observe(o);
+            car.info(inf);
+            r
+        };
+        let StepBuffers { obs, reward, terminated, truncated, info } = out;
+        match &self.pool {
+            Some(pool) if self.cars.len() >= PARALLEL_THRESHOLD => pool.install(|| {
+                self.cars
+                    .par_iter_mut()
+                    .zip(actions.par_chunks_exact(2))
+                    .zip(obs.par_chunks_exact_mut(d))
+                    .zip(info.par_chunks_exact_mut(INFO_DIM))
+                    .zip(reward.par_iter_mut().zip(terminated.par_iter_mut()).zip(truncated.par_iter_mut()))
+                    .with_min_len(MIN_CARS_PER_TASK)
+                    .for_each(|((((car, a), o), inf), ((r, te), tr))| {
+                        let res = one(car, a, o, inf);
+                        (*r, *te, *tr) = (res.reward, res.terminated, res.truncated);
+                    })
+            }),
+            _ => {
+                for (((((car, a), o), inf), r), (te, tr)) in self
+                    .cars
+                    .iter_mut()
+                    .zip(actions.chunks_exact(2))
+                    .zip(obs.chunks_exact_mut(d))
+                    .zip(info.chunks_exact_mut(INFO_DIM))
+                    .zip(reward.iter_mut())
+                    .zip(terminated.iter_mut().zip(truncated.iter_mut()))
+                {
+                    let res = one(car, a, o, inf);
+                    (*r, *te, *tr) = (res.reward, res.terminated, res.truncated);
+                }
+            }
+        }
+        Ok(())
+    }
+}

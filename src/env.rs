@@ -1,0 +1,616 @@
+//! One car's reinforcement-learning episode: action → command, control period of plant
+//! substeps, observation, reward, termination and truncation. No Python in here; the batch of
+//! many cars is [`crate::batch`], the Gymnasium front is `halfcar_gym.envs`.
+//!
+//! # Action (2 values in [-1, 1], clipped)
+//! - force mode: commanded forces `a · force_limit` (N), front and rear;
+//! - gain mode: switching gains `k = (a + 1)/2 · k_max` of the sliding-mode law
+//!   ([`crate::control::smc`]), heave (m/s²) and pitch (rad/s²), run every control period.
+//!
+//! # Observation (f32, each entry divided by its scale, non-finite → 0, clipped to ±[`OBS_CLIP`])
+//! | index | quantity | unit | scale |
+//! |---|---|---|---|
+//! | 0 | body heave velocity `żs` | m/s | 0.2 |
+//! | 1 | pitch rate `φ̇` | rad/s | 0.2 |
+//! | 2, 3 | suspension deflection front, rear | m | travel limit |
+//! | 4, 5 | deflection rate front, rear | m/s | 0.5 |
+//! | 6, 7 | wheel velocity front, rear | m/s | 1 |
+//! | 8 | body heave acceleration | m/s² | 2 |
+//! | 9 | pitch acceleration | rad/s² | 1 |
+//! | 10, 11 | last applied action (clipped) | – | 1 |
+//! | gain mode: +4 | `s1, s2, ṡ1, ṡ2` | m/s, rad/s, m/s², rad/s² | 0.1, 0.1, 2, 2 |
+//! | `preview = K`: +K | road height `j·spacing` ahead of the front wheel minus the height under it, j = 1..K | m | 0.05 |
+//! | `observe_fault`: +2 | actuator effectiveness front, rear | – | 1 |
+//!
+//! # Reward
+//! `r = −Σ wᵢ cᵢ`, each `cᵢ` the mean over the period's plant steps of a normalised square, each
+//! capped at [`COST_CAP`]: `(z̈s / 1 m/s²)²`, `(φ̈ / 1 rad/s²)²`, `Σ (dᵢ / travel_limit)²`,
+//! `Σ (Fᵢ / static loadᵢ)²`, `Σ (uᵢ / force_limit)²` (commanded, after saturation). A terminated
+//! step adds `−w_termination · (max_episode_steps − steps)`, so that ending early never pays.
+//!
+//! # Episode end
+//! Terminated when a suspension goes beyond its travel limit (if `terminate_on_travel`) or the
+//! state diverges (non-finite, `|φ| > 1 rad`, a rate beyond 100 m/s or rad/s, or a wheel more than
+//! 1 m from the road); truncated after `max_episode_steps` control periods.
+use std::sync::Arc;
+
+use crate::car::{derive_seed, Car, ROAD_STREAM};
+use crate::control::smc::{Smc, SmcParams};
+use crate::control::GainScheduledLaw;
+use crate::error::{non_negative, positive, Error, Result};
+use crate::fault::Fault;
+use crate::metrics::indicators;
+use crate::params::Params;
+use crate::plant::{self, STATE_DIM, WHEEL_FRONT, WHEEL_REAR};
+use crate::road::{RoadSpec, RoadState};
+
+/// Observations are clipped to `±OBS_CLIP` after scaling.
+pub const OBS_CLIP: f32 = 10.0;
+/// Each normalised squared cost term is capped at this value per plant step.
+pub const COST_CAP: f64 = 100.0;
+/// Largest `preview`.
+pub const MAX_PREVIEW: usize = 64;
+/// Stream number of the seeds drawn for resets without a seed.
+pub const RESET_STREAM: u64 = 0x5245_5345_5400;
+
+/// Number of info values per car, laid out as the `INFO_*` offsets say.
+pub const INFO_DIM: usize = 23;
+/// Info offset of the six indicators (SI units, order of [`crate::metrics::INDICATORS`]).
+pub const INFO_INDICATORS: usize = 0;
+/// Info offset of the actuator effectiveness `[front, rear]`.
+pub const INFO_EFFECTIVENESS: usize = 6;
+/// Info offset of the full plant state (8 values, [`crate::plant::State`] order).
+pub const INFO_STATE: usize = 8;
+/// Info offset of the delivered forces `[front, rear]`, N.
+pub const INFO_FORCE: usize = 16;
+/// Info offset of the road heights `[front, rear]`, m.
+pub const INFO_ROAD: usize = 18;
+/// Info offset of the episode time, s.
+pub const INFO_TIME: usize = 20;
+/// Info offset of the divergence flag (0 or 1).
+pub const INFO_DIVERGED: usize = 21;
+/// Info offset of the travel-limit flag (0 or 1).
+pub const INFO_TRAVEL: usize = 22;
+
+/// How actions are read.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum ActionMode {
+    /// Actions are forces scaled by the force limit.
+    Force,
+    /// Actions are the switching gains of the sliding-mode law.
+    Gain,
+}
+
+impl ActionMode {
+    /// Parse `"force"` or `"gain"`.
+    pub fn parse(name: &str) -> Result<Self> {
+        match name {
+            "force" => Ok(ActionMode::Force),
+            "gain" => Ok(ActionMode::Gain),
+            other => Err(Error::invalid("action_mode", other, "\"force\" or \"gain\"")),
+        }
+    }
+}
+
+/// Weights of the reward terms (all `>= 0`).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RewardWeights {
+    /// Body heave acceleration.
+    pub body_acc: f64,
+    /// Pitch acceleration.
+    pub pitch_acc: f64,
+    /// Suspension deflections.
+    pub deflection: f64,
+    /// Dynamic tire loads.
+    pub tire_load: f64,
+    /// Control effort.
+    pub effort: f64,
+    /// Per remaining step on termination.
+    pub termination: f64,
+}
+
+impl Default for RewardWeights {
+    fn default() -> Self {
+        RewardWeights {
+            body_acc: 1.0,
+            pitch_acc: 0.5,
+            deflection: 1.0,
+            tire_load: 0.5,
+            effort: 0.01,
+            termination: 5.0,
+        }
+    }
+}
+
+/// Names of the reward weights, as `set` spells them.
+pub const REWARD_WEIGHT_NAMES: [&str; 6] =
+    ["body_acc", "pitch_acc", "deflection", "tire_load", "effort", "termination"];
+
+impl RewardWeights {
+    /// Set the weight `name` to `value` (finite, `>= 0`).
+    pub fn set(&mut self, name: &str, value: f64) -> Result<()> {
+        let field = format!("reward_weights[{name:?}]");
+        let v = non_negative(&field, value)?;
+        let slot = match name {
+            "body_acc" => &mut self.body_acc,
+            "pitch_acc" => &mut self.pitch_acc,
+            "deflection" => &mut self.deflection,
+            "tire_load" => &mut self.tire_load,
+            "effort" => &mut self.effort,
+            "termination" => &mut self.termination,
+            other => {
+                return Err(Error::invalid("reward_weights", other, REWARD_WEIGHT_NAMES.join(", ")));
+            }
+        };
+        *slot = v;
+        Ok(())
+    }
+}
+
+/// Everything shared by the cars of one environment.
+#[derive(Debug, Clone, PartialEq)]
+pub struct EnvConfig {
+    /// Car parameters.
+    pub params: Params,
+    /// Default road (each car can have its own).
+    pub road: RoadSpec,
+    /// Default faults (each car can have its own).
+    pub fault: Fault,
+    /// Plant step, s.
+    pub dt: f64,
+    /// Plant steps per control period.
+    pub control_steps: usize,
+    /// Control periods per episode before truncation.
+    pub max_episode_steps: u32,
+    /// How actions are read.
+    pub action_mode: ActionMode,
+    /// Reward weights.
+    pub reward: RewardWeights,
+    /// Number of preview points (0 = none).
+    pub preview: usize,
+    /// Spacing of the preview points, m.
+    pub preview_spacing_m: f64,
+    /// Whether the actuator effectiveness is observed.
+    pub observe_fault: bool,
+    /// Whether going beyond the travel limit ends the episode.
+    pub terminate_on_travel: bool,
+    /// Largest switching gains `[heave (m/s²), pitch (rad/s²)]` of gain mode.
+    pub k_max: [f64; 2],
+    /// Tuning of the gain-mode sliding-mode law.
+    pub smc: SmcParams,
+}
+
+impl Default for EnvConfig {
+    fn default() -> Self {
+        EnvConfig {
+            params: Params::default(),
+            road: RoadSpec::Iso8608 {
+                roughness: 64e-6,
+                speed_mps: 60.0 / 3.6,
+                n0: crate::road::ISO_N0,
+                n00: crate::road::ISO_N00,
+                two_sided: false,
+            },
+            fault: Fault::default(),
+            dt: 1e-3,
+            control_steps: 10,
+            max_episode_steps: 1000,
+            action_mode: ActionMode::Force,
+            reward: RewardWeights::default(),
+            preview: 0,
+            preview_spacing_m: 0.5,
+            observe_fault: false,
+            terminate_on_travel: true,
+            k_max: [10.0, 5.0],
+            smc: SmcParams::default(),
+        }
+    }
+}
+
+impl EnvConfig {
+    /// Check every field.
+    pub fn validate(&self) -> Result<()> {
+        self.params.validate()?;
+        self.road.validate()?;
+        self.fault.validate()?;
+        positive("dt", self.dt)?;
+        if self.control_steps == 0 {
+            return Err(Error::range("control_steps", 0.0, ">= 1"));
+        }
+        if self.max_episode_steps == 0 {
+            return Err(Error::range("max_episode_steps", 0.0, ">= 1"));
+        }
+        for (name, w) in REWARD_WEIGHT_NAMES.iter().zip(self.reward_values()) {
+            non_negative(&format!("reward_weights[{name:?}]"), w)?;
+        }
+        if self.preview > MAX_PREVIEW {
+            return Err(Error::range("preview", self.preview as f64, format!("[0, {MAX_PREVIEW}]")));
+        }
+        positive("preview_spacing", self.preview_spacing_m)?;
+        positive("k_max[0]", self.k_max[0])?;
+        positive("k_max[1]", self.k_max[1])?;
+        self.smc.validate()
+    }
+
+    fn reward_values(&self) -> [f64; 6] {
+        let r = &self.reward;
+        [r.body_acc, r.pitch_acc, r.deflection, r.tire_load, r.effort, r.termination]
+    }
+
+    /// Length of the observation vector.
+    pub fn obs_dim(&self) -> usize {
+        12 + if self.action_mode == ActionMode::Gain { 4 } else { 0 }
+            + self.preview
+            + if self.observe_fault { 2 } else { 0 }
+    }
+
+    /// Names of the observation entries, in order.
+    pub fn obs_names(&self) -> Vec<String> {
+        let mut names: Vec<String> = [
+            "heave_rate",
+            "pitch_rate",
+            "defl_front",
+            "defl_rear",
+            "defl_rate_front",
+            "defl_rate_rear",
+            "wheel_rate_front",
+            "wheel_rate_rear",
+            "body_acc",
+            "pitch_acc",
+            "action_front",
+            "action_rear",
+        ]
+        .iter()
+        .map(|s| s.to_string())
+        .collect();
+        if self.action_mode == ActionMode::Gain {
+            names.extend(["s_heave", "s_pitch", "s_dot_heave", "s_dot_pitch"].map(String::from));
+        }
+        names.extend((1..=self.preview).map(|j| format!("preview_{j}")));
+        if self.observe_fault {
+            names.extend(["effectiveness_front", "effectiveness_rear"].map(String::from));
+        }
+        names
+    }
+}
+
+/// Look-ahead of the road: a second road state with the same realisation, run ahead of the car,
+/// and a ring of its front heights.
+#[derive(Debug, Clone)]
+struct Preview {
+    ahead: RoadState,
+    ring: Vec<f64>,
+    /// Plant steps since the reset.
+    step: usize,
+    /// Offsets (in plant steps, fractional) of the preview points.
+    offsets: Vec<f64>,
+}
+
+impl Preview {
+    fn new(cfg: &EnvConfig, road: &RoadSpec, seed: u64) -> Self {
+        let speed = road.speed_mps();
+        let offsets: Vec<f64> =
+            (1..=cfg.preview).map(|j| j as f64 * cfg.preview_spacing_m / speed / cfg.dt).collect();
+        let horizon = offsets.last().map_or(0, |o| o.floor() as usize) + 2;
+        let ahead = RoadState::new(road, cfg.params.wheelbase(), cfg.dt, derive_seed(seed, ROAD_STREAM));
+        let mut p = Preview { ahead, ring: vec![0.0; horizon + 1], step: 0, offsets };
+        p.reset(seed);
+        p
+    }
+
+    fn reset(&mut self, seed: u64) {
+        self.ahead.reset(derive_seed(seed, ROAD_STREAM));
+        self.step = 0;
+        let len = self.ring.len();
+        self.ring[0] = self.ahead.heights()[0];
+        for k in 1..len {
+            self.ring[k] = self.ahead.advance()[0];
+        }
+    }
+
+    /// Keep up with the car after one plant step.
+    #[inline]
+    fn advance(&mut self) {
+        self.step += 1;
+        let len = self.ring.len();
+        self.ring[(self.step + len - 1) % len] = self.ahead.advance()[0];
+    }
+
+    /// Front height `ago` steps ahead of now.
+    #[inline]
+    fn at(&self, ahead: usize) -> f64 {
+        self.ring[(self.step + ahead) % self.ring.len()]
+    }
+
+    fn write(&self, out: &mut [f32]) {
+        let now = self.at(0);
+        for (o, &off) in out.iter_mut().zip(&self.offsets) {
+            let k = off.floor() as usize;
+            let frac = off - k as f64;
+            let h = self.at(k) + frac * (self.at(k + 1) - self.at(k));
+            *o = scaled(h - now, 0.05);
+        }
+    }
+}
+
+#[inline]
+fn scaled(v: f64, scale: f64) -> f32 {
+    let x = (v / scale) as f32;
+    if x.is_finite() {
+        x.clamp(-OBS_CLIP, OBS_CLIP)
+    } else {
+        0.0
+    }
+}
+
+/// What one control period produced.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct StepResult {
+    /// Reward.
+    pub reward: f64,
+    /// The episode ended by a terminal state.
+    pub terminated: bool,
+    /// The episode ended by the time limit.
+    pub truncated: bool,
+}
+
+/// One car's episode.
+pub struct EnvCar {
+    cfg: Arc<EnvConfig>,
+    road: RoadSpec,
+    fault: Fault,
+    car: Car,
+    preview: Option<Preview>,
+    law: Box<dyn GainScheduledLaw>,
+    last_action: [f64; 2],
+    steps: u32,
+    needs_reset: bool,
+    diverged: bool,
+    travel: bool,
+    seed: u64,
+    unseeded_resets: u64,
+}
+
+impl std::fmt::Debug for EnvCar {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("EnvCar")
+            .field("road", &self.road)
+            .field("fault", &self.fault)
+            .field("steps", &self.steps)
+            .field("seed", &self.seed)
+            .finish_non_exhaustive()
+    }
+}
+
+impl EnvCar {
+    /// A car of environment `cfg` (validated here), reset with `seed`.
+    pub fn new(cfg: Arc<EnvConfig>, seed: u64) -> Result<Self> {
+        cfg.validate()?;
+        let road = cfg.road.clone();
+        let fault = cfg.fault;
+        let car = Car::new(cfg.params.clone(), &road, fault, cfg.dt, seed)?;
+        let preview = (cfg.preview > 0).then(|| Preview::new(&cfg, &road, seed));
+        let law: Box<dyn GainScheduledLaw> = Box::new(Smc::new(cfg.smc));
+        let mut env = EnvCar {
+            cfg,
+            road,
+            fault,
+            car,
+            preview,
+            law,
+            last_action: [0.0; 2],
+            steps: 0,
+            needs_reset: false,
+            diverged: false,
+            travel: false,
+            seed,
+            unseeded_resets: 0,
+        };
+        env.reset(Some(seed));
+        Ok(env)
+    }
+
+    /// Drive on `road` from the next reset on.
+    pub fn set_road(&mut self, road: RoadSpec) -> Result<()> {
+        road.validate()?;
+        self.car = Car::new(self.cfg.params.clone(), &road, self.fault, self.cfg.dt, self.seed)?;
+        if self.cfg.preview > 0 {
+            self.preview = Some(Preview::new(&self.cfg, &road, self.seed));
+        }
+        self.road = road;
+        self.needs_reset = true;
+        Ok(())
+    }
+
+    /// Use actuator faults `fault` from the next reset on.
+    pub fn set_fault(&mut self, fault: Fault) -> Result<()> {
+        self.car.set_fault(fault)?;
+        self.fault = fault;
+        self.needs_reset = true;
+        Ok(())
+    }
+
+    /// Start a new episode: with `seed` when given, else with the next seed of the stream of
+    /// the last seed given (so a seeded reset followed by unseeded ones is reproducible).
+    pub fn reset(&mut self, seed: Option<u64>) {
+        let episode_seed = match seed {
+            Some(s) => {
+                self.seed = s;
+                self.unseeded_resets = 0;
+                s
+            }
+            None => {
+                self.unseeded_resets += 1;
+                derive_seed(self.seed, RESET_STREAM.wrapping_add(self.unseeded_resets))
+            }
+        };
+        self.car.reset(episode_seed, [0.0; STATE_DIM]);
+        if let Some(p) = self.preview.as_mut() {
+            p.reset(episode_seed);
+        }
+        self.law.reset();
+        self.last_action = [0.0; 2];
+        self.steps = 0;
+        self.needs_reset = false;
+        self.diverged = false;
+        self.travel = false;
+    }
+
+    /// Whether the episode has ended (the next [`EnvCar::step_autoreset`] resets).
+    pub fn needs_reset(&self) -> bool {
+        self.needs_reset
+    }
+
+    /// Control periods since the reset.
+    pub fn steps(&self) -> u32 {
+        self.steps
+    }
+
+    /// The simulated car.
+    pub fn car(&self) -> &Car {
+        &self.car
+    }
+
+    /// The road this car drives on.
+    pub fn road(&self) -> &RoadSpec {
+        &self.road
+    }
+
+    /// The configuration.
+    pub fn config(&self) -> &EnvConfig {
+        &self.cfg
+    }
+
+    /// The next-step autoreset step: when the episode ended on the previous step, reset instead
+    /// (the action is ignored, reward 0, not terminated, not truncated); else [`EnvCar::step`].
+    #[inline]
+    pub fn step_autoreset(&mut self, action: [f64; 2]) -> StepResult {
+        if self.needs_reset {
+            self.reset(None);
+            StepResult::default()
+        } else {
+            self.step(action)
+        }
+    }
+
+    /// One control period under `action` (finite; clipped to [-1, 1]).
+    #[inline]
+    pub fn step(&mut self, action: [f64; 2]) -> StepResult {
+        let cfg = &*self.cfg;
+        let p = &cfg.params;
+        let a = action.map(|v| if v.is_finite() { v.clamp(-1.0, 1.0) } else { 0.0 });
+        self.last_action = a;
+        let period = cfg.dt * cfg.control_steps as f64;
+        let command = match cfg.action_mode {
+            ActionMode::Force => [a[0] * p.force_limit, a[1] * p.force_limit],
+            ActionMode::Gain => {
+                let gains = [0.5 * (a[0] + 1.0) * cfg.k_max[0], 0.5 * (a[1] + 1.0) * cfg.k_max[1]];
+                let u = self.law.force(&self.car, gains, period);
+                u.map(|v| if v.is_finite() { v } else { 0.0 })
+            }
+        };
+        let effort = command.map(|u| (u.clamp(-p.force_limit, p.force_limit) / p.force_limit).powi(2));
+        let effort = effort[0] + effort[1];
+        let static_load = p.static_tire_load();
+        let w = &cfg.reward;
+        let mut cost = 0.0;
+        let mut substeps = 0usize;
+        for _ in 0..cfg.control_steps {
+            let rec = *self.car.step(command);
+            if let Some(pre) = self.preview.as_mut() {
+                pre.advance();
+            }
+            substeps += 1;
+            let o = &rec.outputs;
+            let cap = |v: f64| if v.is_finite() { v.min(COST_CAP) } else { COST_CAP };
+            let defl = (o.deflection[0] / p.travel_limit).powi(2) + (o.deflection[1] / p.travel_limit).powi(2);
+            let tire = (o.tire_load[0] / static_load[0]).powi(2) + (o.tire_load[1] / static_load[1]).powi(2);
+            cost += w.body_acc * cap(o.body_acc.powi(2))
+                + w.pitch_acc * cap(o.pitch_acc.powi(2))
+                + w.deflection * cap(defl)
+                + w.tire_load * cap(tire)
+                + w.effort * effort;
+            self.diverged = diverged(self.car.state(), rec.road);
+            self.travel = cfg.terminate_on_travel
+                && (o.deflection[0].abs() > p.travel_limit || o.deflection[1].abs() > p.travel_limit);
+            if self.diverged || self.travel {
+                break;
+            }
+        }
+        self.steps += 1;
+        let terminated = self.diverged || self.travel;
+        let truncated = !terminated && self.steps >= cfg.max_episode_steps;
+        let mut reward = -cost / substeps.max(1) as f64;
+        if terminated {
+            reward -= w.termination * f64::from(cfg.max_episode_steps.saturating_sub(self.steps));
+        }
+        self.needs_reset = terminated || truncated;
+        StepResult { reward, terminated, truncated }
+    }
+
+    /// Write the observation (length [`EnvConfig::obs_dim`]) into `out`.
+    #[inline]
+    pub fn observe(&self, out: &mut [f32]) {
+        let cfg = &*self.cfg;
+        let x = self.car.state();
+        let o = &self.car.last().outputs;
+        let tl = cfg.params.travel_limit;
+        let base = [
+            scaled(x[plant::HEAVE_RATE], 0.2),
+            scaled(x[plant::PITCH_RATE], 0.2),
+            scaled(o.deflection[0], tl),
+            scaled(o.deflection[1], tl),
+            scaled(o.deflection_rate[0], 0.5),
+            scaled(o.deflection_rate[1], 0.5),
+            scaled(x[plant::WHEEL_FRONT_RATE], 1.0),
+            scaled(x[plant::WHEEL_REAR_RATE], 1.0),
+            scaled(o.body_acc, 2.0),
+            scaled(o.pitch_acc, 1.0),
+            scaled(self.last_action[0], 1.0),
+            scaled(self.last_action[1], 1.0),
+        ];
+        out[..12].copy_from_slice(&base);
+        let mut at = 12;
+        if cfg.action_mode == ActionMode::Gain {
+            let s = self.law.sliding(&self.car);
+            let scales = [0.1, 0.1, 2.0, 2.0];
+            for i in 0..4 {
+                out[at + i] = scaled(s[i], scales[i]);
+            }
+            at += 4;
+        }
+        if let Some(p) = &self.preview {
+            p.write(&mut out[at..at + cfg.preview]);
+            at += cfg.preview;
+        }
+        if cfg.observe_fault {
+            let e = self.car.last().effectiveness;
+            out[at] = scaled(e[0], 1.0);
+            out[at + 1] = scaled(e[1], 1.0);
+        }
+    }
+
+    /// Write the info values (length [`INFO_DIM`], layout of the `INFO_*` offsets) into `out`.
+    #[inline]
+    pub fn info(&self, out: &mut [f64]) {
+        let last = self.car.last();
+        out[INFO_INDICATORS..INFO_INDICATORS + 6].copy_from_slice(&indicators(&last.outputs));
+        out[INFO_EFFECTIVENESS..INFO_EFFECTIVENESS + 2].copy_from_slice(&last.effectiveness);
+        out[INFO_STATE..INFO_STATE + STATE_DIM].copy_from_slice(self.car.state());
+        out[INFO_FORCE..INFO_FORCE + 2].copy_from_slice(&last.force);
+        out[INFO_ROAD..INFO_ROAD + 2].copy_from_slice(&last.road);
+        out[INFO_TIME] = self.car.time();
+        out[INFO_DIVERGED] = f64::from(u8::from(self.diverged));
+        out[INFO_TRAVEL] = f64::from(u8::from(self.travel));
+    }
+}
+
+/// Whether state `x` with the road at `road` (m) is beyond physical bounds.
+#[inline]
+fn diverged(x: &plant::State, road: [f64; 2]) -> bool {
+    !x.iter().all(|v| v.is_finite())
+        || x[plant::PITCH].abs() > 1.0
+        || x[plant::HEAVE_RATE..].iter().any(|v| v.abs() > 100.0)
+        || (x[WHEEL_FRONT] - road[0]).abs() > 1.0
+        || (x[WHEEL_REAR] - road[1]).abs() > 1.0
+}

@@ -1,0 +1,183 @@
+//! The batch of environment cars: bit-identical to lone cars whatever N or thread count,
+//! next-step autoreset, untouched state on bad actions, and no panics on extreme actions.
+use std::sync::Arc;
+
+use halfcar::batch::{Batch, StepBuffers};
+use halfcar::env::{ActionMode, EnvCar, EnvConfig, INFO_DIM, INFO_TRAVEL};
+use halfcar::road::RoadSpec;
+
+/// Deterministic pseudo-random actions in [-1.2, 1.2] (some beyond the clip range).
+fn action(step: usize, car: usize, axle: usize) -> f64 {
+    let h = halfcar::car::derive_seed((step * 1000 + car) as u64, axle as u64 + 7);
+    (h >> 11) as f64 / (1u64 << 53) as f64 * 2.4 - 1.2
+}
+
+struct Out {
+    obs: Vec<f32>,
+    reward: Vec<f64>,
+    terminated: Vec<bool>,
+    truncated: Vec<bool>,
+    info: Vec<f64>,
+}
+
+impl Out {
+    fn new(n: usize, d: usize) -> Self {
+        Out {
+            obs: vec![0.0; n * d],
+            reward: vec![0.0; n],
+            terminated: vec![false; n],
+            truncated: vec![false; n],
+            info: vec![0.0; n * INFO_DIM],
+        }
+    }
+
+    fn buffers(&mut self) -> StepBuffers<'_> {
+        StepBuffers {
+            obs: &mut self.obs,
+            reward: &mut self.reward,
+            terminated: &mut self.terminated,
+            truncated: &mut self.truncated,
+            info: &mut self.info,
+        }
+    }
+}
+
+fn config(mode: ActionMode) -> EnvConfig {
+    EnvConfig {
+        action_mode: mode,
+        max_episode_steps: 25,
+        preview: 3,
+        observe_fault: true,
+        // A rough road so that some episodes terminate on the travel limit.
+        road: RoadSpec::iso8608("E", 25.0).unwrap(),
+        ..EnvConfig::default()
+    }
+}
+
+/// Lone cars seeded `seed + i`, stepped under the same actions, with a reset after each end.
+fn lone_trajectories(cfg: &EnvConfig, n: usize, seed: u64, steps: usize) -> Vec<Vec<(Vec<f32>, f64, bool, bool)>> {
+    let cfg = Arc::new(cfg.clone());
+    (0..n)
+        .map(|i| {
+            let mut car = EnvCar::new(cfg.clone(), seed + i as u64).unwrap();
+            let mut obs = vec![0.0; cfg.obs_dim()];
+            (0..steps)
+                .map(|k| {
+                    let r = car.step_autoreset([action(k, i, 0), action(k, i, 1)]);
+                    car.observe(&mut obs);
+                    (obs.clone(), r.reward, r.terminated, r.truncated)
+                })
+                .collect()
+        })
+        .collect()
+}
+
+#[test]
+fn batch_cars_match_lone_cars_for_any_size_and_thread_count() {
+    for mode in [ActionMode::Force, ActionMode::Gain] {
+        let cfg = config(mode);
+        let d = cfg.obs_dim();
+        let steps = 80;
+        for n in [1usize, 4, 33] {
+            let lone = lone_trajectories(&cfg, n, 100, steps);
+            for threads in [1usize, 2] {
+                let mut batch = Batch::new(cfg.clone(), n, threads, 100).unwrap();
+                let mut out = Out::new(n, d);
+                batch.reset(Some(100), None, &mut out.obs, &mut out.info).unwrap();
+                let mut ended = 0;
+                for k in 0..steps {
+                    let actions: Vec<f64> = (0..n).flat_map(|i| [action(k, i, 0), action(k, i, 1)]).collect();
+                    batch.step(&actions, out.buffers()).unwrap();
+                    for (i, car) in lone.iter().enumerate() {
+                        let (obs, reward, term, trunc) = &car[k];
+                        assert_eq!(&out.obs[i * d..(i + 1) * d], &obs[..], "{mode:?} n={n} car {i} step {k}");
+                        assert_eq!(out.reward[i].to_bits(), reward.to_bits(), "{mode:?} n={n} car {i} step {k}");
+                        assert_eq!((out.terminated[i], out.truncated[i]), (*term, *trunc));
+                        ended += usize::from(*term || *trunc);
+                    }
+                }
+                assert!(ended > 0, "the test must cover episode ends");
+            }
+        }
+    }
+}
+
+#[test]
+fn next_step_autoreset_ignores_the_action_and_returns_the_reset_observation() {
+    let cfg = EnvConfig { max_episode_steps: 3, road: RoadSpec::Flat { speed_mps: 10.0 }, ..EnvConfig::default() };
+    let d = cfg.obs_dim();
+    let mut batch = Batch::new(cfg.clone(), 2, 1, 0).unwrap();
+    let mut out = Out::new(2, d);
+    batch.reset(Some(0), None, &mut out.obs, &mut out.info).unwrap();
+    let reset_obs = out.obs.clone();
+    for k in 0..3 {
+        batch.step(&[0.5, -0.5, 0.5, -0.5], out.buffers()).unwrap();
+        assert_eq!(out.truncated, vec![k == 2; 2]);
+        assert!(out.reward.iter().all(|r| *r < 0.0));
+    }
+    // The step after the end: reset, action ignored, reward 0, flags false.
+    batch.step(&[1.0, 1.0, -1.0, -1.0], out.buffers()).unwrap();
+    assert_eq!(out.obs, reset_obs);
+    assert_eq!(out.reward, vec![0.0; 2]);
+    assert_eq!(out.terminated, vec![false; 2]);
+    assert_eq!(out.truncated, vec![false; 2]);
+    assert!(batch.cars().iter().all(|c| c.steps() == 0));
+}
+
+#[test]
+fn bad_actions_name_the_car_and_leave_the_state_untouched() {
+    let cfg = EnvConfig::default();
+    let d = cfg.obs_dim();
+    let mut batch = Batch::new(cfg, 3, 1, 5).unwrap();
+    let mut out = Out::new(3, d);
+    batch.reset(Some(5), None, &mut out.obs, &mut out.info).unwrap();
+    batch.step(&[0.1; 6], out.buffers()).unwrap();
+    let before: Vec<_> = batch.cars().iter().map(|c| (*c.car().state(), c.steps())).collect();
+    for bad in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
+        let mut actions = [0.0; 6];
+        actions[5] = bad;
+        let err = batch.step(&actions, out.buffers()).unwrap_err().to_string();
+        assert!(err.contains("car 2"), "{err}");
+    }
+    let err = batch.step(&[0.0; 4], out.buffers()).unwrap_err().to_string();
+    assert!(err.contains("actions"), "{err}");
+    let after: Vec<_> = batch.cars().iter().map(|c| (*c.car().state(), c.steps())).collect();
+    assert_eq!(before, after);
+}
+
+#[test]
+fn full_force_bang_bang_never_panics_and_ends_episodes_cleanly() {
+    let cfg = EnvConfig { road: RoadSpec::iso8608("H", 30.0).unwrap(), ..EnvConfig::default() };
+    let d = cfg.obs_dim();
+    let mut batch = Batch::new(cfg, 8, 1, 1).unwrap();
+    let mut out = Out::new(8, d);
+    batch.reset(Some(1), None, &mut out.obs, &mut out.info).unwrap();
+    let mut terminated = 0;
+    for k in 0..300 {
+        let s = if k % 20 < 10 { 1.0 } else { -1.0 };
+        batch.step(&[s, -s, s, s, -s, -s, 1e9, -1e9, s, 0.0, 0.0, s, s, s, -s, s], out.buffers()).unwrap();
+        assert!(out.obs.iter().all(|v| v.is_finite() && v.abs() <= 10.0));
+        assert!(out.reward.iter().all(|r| r.is_finite()));
+        for i in 0..8 {
+            if out.terminated[i] {
+                terminated += 1;
+                assert!(out.info[i * INFO_DIM + INFO_TRAVEL] == 1.0 || out.info[i * INFO_DIM + 21] == 1.0);
+            }
+        }
+    }
+    assert!(terminated > 0);
+}
+
+#[test]
+fn passive_reward_is_of_order_one_on_class_b() {
+    let cfg = EnvConfig::default();
+    let mut car = EnvCar::new(Arc::new(cfg), 3).unwrap();
+    let mut total = 0.0;
+    for _ in 0..500 {
+        let r = car.step([0.0, 0.0]);
+        assert!(!r.terminated);
+        total += r.reward;
+    }
+    let mean = total / 500.0;
+    assert!((-3.0..-0.1).contains(&mean), "mean passive reward {mean}");
+}
