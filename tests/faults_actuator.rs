@@ -107,7 +107,10 @@ fn intermittent_fault_alternates_with_period_and_duty() {
     let (period, duty, delta) = (0.1, 0.3, 0.2);
     let onset = 0.05;
     let fault = Fault {
-        front: ActuatorFault { kind: FaultKind::Intermittent { period_s: period, duty, effectiveness: delta }, onset_s: onset },
+        front: ActuatorFault {
+            kind: FaultKind::Intermittent { period_s: period, duty, effectiveness: delta },
+            onset_s: onset,
+        },
         rear: ActuatorFault::default(),
     };
     let n = 50 + 2000; // 20 periods after the onset
@@ -150,13 +153,16 @@ fn saturation_clips_commands() {
     let cmds = [[5000.0, -7000.0], [2999.0, -2999.0], [3000.0, -3001.0], [1e9, -1e9], [10.0, 0.0]];
     let recs = run(Params::default(), Fault::default(), cmds.len(), |k| cmds[k]);
     for (r, c) in recs.iter().zip(cmds) {
-        for i in 0..2 {
-            assert_relative_eq!(r.force[i], c[i].clamp(-3000.0, 3000.0), max_relative = 1e-12);
+        for (f, u) in r.force.iter().zip(c) {
+            assert_relative_eq!(*f, u.clamp(-3000.0, 3000.0), max_relative = 1e-12);
         }
         assert_eq!(r.command, c);
     }
     let lim = Params { force_limit: 1200.0, ..Params::default() };
-    let fault = Fault { front: ActuatorFault { kind: FaultKind::Bias { force_n: 500.0 }, onset_s: 0.0 }, ..Fault::default() };
+    let fault = Fault {
+        front: ActuatorFault { kind: FaultKind::Bias { force_n: 500.0 }, onset_s: 0.0 },
+        ..Fault::default()
+    };
     let recs = run(lim, fault, 3, |_| [1000.0, -5000.0]);
     for r in recs {
         assert_eq!(r.force, [1200.0, -1200.0]);
@@ -174,7 +180,10 @@ fn first_order_lag_step_response() {
     let frac: Vec<f64> = recs.iter().map(|r| r.force[0] / u).collect();
     let k63 = frac.iter().position(|&f| f >= 1.0 - (-1.0f64).exp()).unwrap() + 1; // steps taken
     let tau_steps = (tau / DT).round() as usize;
-    println!("lag τ = {tau} s: 63.2% reached after {k63} steps (τ/dt = {tau_steps}); f(τ)/u = {:.5}", frac[tau_steps - 1]);
+    println!(
+        "lag τ = {tau} s: 63.2% reached after {k63} steps (τ/dt = {tau_steps}); f(τ)/u = {:.5}",
+        frac[tau_steps - 1]
+    );
     assert!(k63.abs_diff(tau_steps) <= 1);
     assert_relative_eq!(frac[tau_steps - 1], 1.0 - (-1.0f64).exp(), max_relative = 1e-3);
     assert!(frac.windows(2).all(|w| w[1] > w[0] && w[1] <= 1.0));
@@ -202,8 +211,8 @@ fn rate_limit_bounds_the_slope() {
     let mut prev = [0.0; 2];
     let mut at_limit = 0;
     for r in &recs {
-        for i in 0..2 {
-            let slope = (r.force[i] - prev[i]).abs();
+        for (f, before) in r.force.iter().zip(prev) {
+            let slope = (f - before).abs();
             assert!(slope <= rate * DT * (1.0 + 1e-12), "slope {slope} N per step");
             if (slope - rate * DT).abs() < 1e-9 {
                 at_limit += 1;
@@ -249,8 +258,12 @@ fn effectiveness_reports_delta_zero_one() {
 /// Stuck fault with onset 0.1 s, then (via `set_fault`) healthy, then a new stuck fault with
 /// onset 0.5 s; commands ramp 1 N per step so every instant has its own value.
 fn stuck_twice(reset_between: bool) -> (StepRecord, StepRecord) {
-    let stuck = |onset_s| Fault { front: ActuatorFault { kind: FaultKind::Stuck, onset_s }, rear: ActuatorFault::default() };
-    let mut car = Car::new(Params::default(), &RoadSpec::Flat { speed_mps: 20.0 }, stuck(0.1), DT, 0).unwrap();
+    let stuck = |onset_s| Fault {
+        front: ActuatorFault { kind: FaultKind::Stuck, onset_s },
+        rear: ActuatorFault::default(),
+    };
+    let mut car =
+        Car::new(Params::default(), &RoadSpec::Flat { speed_mps: 20.0 }, stuck(0.1), DT, 0).unwrap();
     for k in 0..300 {
         car.step([k as f64, 0.0]);
     }

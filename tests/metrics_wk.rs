@@ -55,7 +55,12 @@ fn wk_filtered_sinusoid_rms_matches_gain() {
 }
 
 /// A recorded passive (or controlled) run of `seconds` on `road`.
-fn recorded(p: Params, road: &RoadSpec, seconds: f64, ctrl: impl FnMut(&Car) -> Result<[f64; 2], ()>) -> RunResult {
+fn recorded(
+    p: Params,
+    road: &RoadSpec,
+    seconds: f64,
+    ctrl: impl FnMut(&Car) -> Result<[f64; 2], ()>,
+) -> RunResult {
     let mut car = Car::new(p, road, Fault::default(), DT, 17).unwrap();
     sim::run(&mut car, sim::step_count(seconds, DT), 10, true, ctrl).unwrap()
 }
@@ -118,8 +123,10 @@ fn travel_hits_count_rising_edges() {
         let d = &s.indicators[2 + i];
         let edges = rising_edges(d, limit);
         let steps_beyond = d.iter().filter(|v| v.abs() > limit).count() as u32;
-        println!("axle {i}: {edges} hits, {steps_beyond} steps beyond ±{limit} m, max |d| = {:.4} m",
-            d.iter().fold(0.0f64, |m, v| m.max(v.abs())));
+        println!(
+            "axle {i}: {edges} hits, {steps_beyond} steps beyond ±{limit} m, max |d| = {:.4} m",
+            d.iter().fold(0.0f64, |m, v| m.max(v.abs()))
+        );
         assert!(edges >= 2, "expected several excursions, got {edges}");
         assert!(steps_beyond > edges, "edges must be fewer than steps");
         assert_eq!(out.summary.travel_hits[i], edges);
@@ -139,10 +146,10 @@ fn tire_liftoff_counted_on_big_bump() {
     let road = RoadSpec::Bump { height_m: 0.08, length_m: 0.6, start_s: 0.1, speed_mps: 15.0 };
     let out = recorded(p, &road, 1.5, |_| Ok([0.0; 2]));
     let s = out.series.as_ref().unwrap();
-    for i in 0..2 {
-        let lift = s.indicators[4 + i].iter().filter(|&&f| f < -static_load[i]).count() as u32;
+    for (i, load) in static_load.into_iter().enumerate() {
+        let lift = s.indicators[4 + i].iter().filter(|&&f| f < -load).count() as u32;
         let min = s.indicators[4 + i].iter().cloned().fold(f64::INFINITY, f64::min);
-        println!("axle {i}: min dynamic tire load {min:.0} N (static {:.0} N), lift-off steps {lift}", static_load[i]);
+        println!("axle {i}: min dynamic tire load {min:.0} N (static {load:.0} N), lift-off steps {lift}");
         assert!(lift > 0, "no lift-off on an 8 cm, 0.6 m bump at 54 km/h (min load {min})");
         assert_eq!(out.summary.liftoff_steps[i], lift);
     }

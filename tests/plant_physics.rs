@@ -214,10 +214,7 @@ fn peak_frequency(lo: f64, hi: f64, coarse: f64, response: impl Fn(f64) -> f64) 
         let n = ((b - a) / step).round() as usize;
         (0..=n).map(|i| a + i as f64 * step).map(|f| (f, response(f))).collect()
     };
-    let best = |pts: &[(f64, f64)]| {
-        let i = (0..pts.len()).max_by(|&i, &j| pts[i].1.total_cmp(&pts[j].1)).unwrap();
-        i
-    };
+    let best = |pts: &[(f64, f64)]| (0..pts.len()).max_by(|&i, &j| pts[i].1.total_cmp(&pts[j].1)).unwrap();
     let c = grid(lo, hi, coarse);
     let ic = best(&c);
     assert!(ic > 0 && ic + 1 < c.len(), "peak at the edge of [{lo}, {hi}]: {c:?}");
@@ -386,7 +383,10 @@ fn passive_class_b_reproduces_reference_figures() {
     let rms = |two_sided: bool| {
         let road = RoadSpec::Iso8608 { roughness: 64e-6, speed_mps: v, n0: 0.1, n00: 0.011, two_sided };
         let mut car = Car::new(Params::default(), &road, Fault::default(), DT, 2024).unwrap();
-        sim::run(&mut car, sim::step_count(150.0, DT), 10, false, |_| Ok::<_, ()>([0.0; 2])).unwrap().summary.rms
+        sim::run(&mut car, sim::step_count(150.0, DT), 10, false, |_| Ok::<_, ()>([0.0; 2]))
+            .unwrap()
+            .summary
+            .rms
     };
     let (two, one) = (rms(true), rms(false));
     for i in 0..6 {

@@ -103,8 +103,12 @@ fn band_ratios(n: &[f64], g: &[f64], model: impl Fn(f64) -> f64) -> Vec<f64> {
     BANDS
         .iter()
         .map(|&(lo, hi)| {
-            let logs: Vec<f64> =
-                n.iter().zip(g).filter(|(n, _)| **n >= lo && **n < hi).map(|(n, g)| (g / model(*n)).ln()).collect();
+            let logs: Vec<f64> = n
+                .iter()
+                .zip(g)
+                .filter(|(n, _)| **n >= lo && **n < hi)
+                .map(|(n, g)| (g / model(*n)).ln())
+                .collect();
             assert!(logs.len() >= 10, "band {lo}-{hi} has {} bins", logs.len());
             (logs.iter().sum::<f64>() / logs.len() as f64).exp()
         })
@@ -140,7 +144,8 @@ fn iso8608_class_b_psd_follows_gd_n0_over_n_squared() {
 #[test]
 fn iso8608_two_sided_doubles_the_psd() {
     let one = RoadSpec::iso8608("B", V60).unwrap();
-    let two = RoadSpec::Iso8608 { roughness: GD_B, speed_mps: V60, n0: ISO_N0, n00: ISO_N00, two_sided: true };
+    let two =
+        RoadSpec::Iso8608 { roughness: GD_B, speed_mps: V60, n0: ISO_N0, n00: ISO_N00, two_sided: true };
     two.validate().unwrap();
     // Same realisation: exactly √2 larger.
     let (a, _) = drive(&one, WHEELBASE, DT, 5, 5000);
@@ -192,11 +197,12 @@ fn rear_is_front_delayed_by_whole_steps() {
 #[test]
 fn rear_is_front_delayed_by_fractional_steps() {
     let v = 13.0;
-    let spec = RoadSpec::Iso8608 { roughness: GD_B, speed_mps: v, n0: ISO_N0, n00: ISO_N00, two_sided: false };
+    let spec =
+        RoadSpec::Iso8608 { roughness: GD_B, speed_mps: v, n0: ISO_N0, n00: ISO_N00, two_sided: false };
     let (front, rear) = drive(&spec, WHEELBASE, DT, 4, 6000);
     let delay = WHEELBASE / v / DT;
     let scale = front.iter().fold(0.0f64, |m, z| m.max(z.abs()));
-    for k in 0..front.len() {
+    for (k, &r) in rear.iter().enumerate() {
         let pos = k as f64 - delay;
         let expected = if pos < 0.0 {
             0.0
@@ -204,7 +210,7 @@ fn rear_is_front_delayed_by_fractional_steps() {
             let i = pos.floor() as usize;
             front[i] + (pos - i as f64) * (front[i + 1] - front[i])
         };
-        assert!((rear[k] - expected).abs() <= 1e-12 * scale, "step {k}: rear {} expected {expected}", rear[k]);
+        assert!((r - expected).abs() <= 1e-12 * scale, "step {k}: rear {r} expected {expected}");
     }
     assert!(rear[..185].iter().all(|&z| z == 0.0));
     assert!(rear[186] != 0.0);
@@ -222,8 +228,11 @@ fn bump_and_pothole_shape() {
         assert_relative_eq!(front[700], h, max_relative = 1e-9);
         assert_relative_eq!(front[600], h / 2.0, max_relative = 1e-9);
         assert_relative_eq!(front[800], h / 2.0, max_relative = 1e-9);
-        let (imax, _) =
-            front.iter().enumerate().max_by(|x, y| (x.1 * h.signum()).total_cmp(&(y.1 * h.signum()))).unwrap();
+        let (imax, _) = front
+            .iter()
+            .enumerate()
+            .max_by(|x, y| (x.1 * h.signum()).total_cmp(&(y.1 * h.signum())))
+            .unwrap();
         assert_eq!(imax, 700);
         for (k, z) in front.iter().enumerate() {
             if !(500..=900).contains(&k) {

@@ -114,9 +114,15 @@ fn fault_validation() {
         (Fault { rear: gain(-0.1, 0.0), ..Fault::default() }, "rear.effectiveness"),
         (Fault { front: gain(f64::NAN, 0.0), ..Fault::default() }, "front.effectiveness"),
         (Fault { rear: gain(0.5, -1.0), ..Fault::default() }, "rear.onset"),
-        (Fault { front: ActuatorFault { kind: FaultKind::Dead, onset_s: f64::NAN }, ..Fault::default() }, "front.onset"),
         (
-            Fault { front: ActuatorFault { kind: FaultKind::Bias { force_n: f64::INFINITY }, onset_s: 0.0 }, ..Fault::default() },
+            Fault { front: ActuatorFault { kind: FaultKind::Dead, onset_s: f64::NAN }, ..Fault::default() },
+            "front.onset",
+        ),
+        (
+            Fault {
+                front: ActuatorFault { kind: FaultKind::Bias { force_n: f64::INFINITY }, onset_s: 0.0 },
+                ..Fault::default()
+            },
             "front.bias_n",
         ),
         (

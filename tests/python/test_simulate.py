@@ -78,6 +78,11 @@ def test_passive_class_b_matches_paper_notes_sanity_figures():
     assert ratio == pytest.approx(np.sqrt(2), rel=0.02)
 
 
+def _envelope(amplitude: float, zeta: float, omega: float, t: float) -> float:
+    """Envelope of a released underdamped oscillator, x0 e^(-ζωt)/√(1-ζ²)."""
+    return amplitude * np.exp(-zeta * omega * t) / np.sqrt(1 - zeta**2)
+
+
 def test_free_decay_follows_the_linear_modes_damping():
     """From an initial heave and pitch, the envelope decays as exp(-ζ ωn t) of the linear modes."""
     x0 = [0.03, 0.01, 0, 0, 0, 0, 0, 0]
@@ -91,9 +96,10 @@ def test_free_decay_follows_the_linear_modes_damping():
         for t_end in (2.0, 4.0):
             window = (t > t_end - period) & (t <= t_end)
             peak = np.abs(state[window, column]).max()
-            envelope = lambda t: amplitude * np.exp(-zeta * omega * t) / np.sqrt(1 - zeta**2)  # noqa: E731
             # The window's peak lies between the envelope at its end and at its start.
-            assert 0.9 * envelope(t_end) < peak < 1.05 * envelope(t_end - period), (name, t_end, peak)
+            low = _envelope(amplitude, zeta, omega, t_end)
+            high = _envelope(amplitude, zeta, omega, t_end - period)
+            assert 0.9 * low < peak < 1.05 * high, (name, t_end, peak)
 
 
 def test_literal_damper_law_is_an_option(params):
