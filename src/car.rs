@@ -93,10 +93,12 @@ impl Car {
         };
     }
 
-    /// Replace the actuator faults (takes effect from the next step; onset times count from t = 0).
+    /// Replace the actuator faults (takes effect from the next step; onset times count from t = 0;
+    /// a stuck actuator freezes anew at its new onset).
     pub fn set_fault(&mut self, fault: Fault) -> Result<()> {
         fault.validate()?;
         self.fault = fault;
+        self.fault_state.iter_mut().for_each(FaultState::reset);
         Ok(())
     }
 

@@ -78,7 +78,8 @@ impl ActuatorFault {
         }
         match self.kind {
             FaultKind::Intermittent { period_s, duty, .. } => {
-                let phase = ((t - self.onset_s) / period_s).fract();
+                // The tolerance keeps t = onset + k·period (up to rounding) at phase 0.
+                let phase = ((t - self.onset_s) / period_s + 1e-9).fract();
                 phase < duty
             }
             _ => true,

@@ -30,15 +30,16 @@ pub struct Mode {
     pub damping_ratio: f64,
 }
 
-/// Mass, damping and stiffness of the linear model in coordinates `[zs, φ, zu1, zu2]`.
-fn mck(
-    p: &Params,
-) -> (SMatrix<f64, 4, 4>, SMatrix<f64, 4, 4>, SMatrix<f64, 4, 4>, Matrix2<f64>, Matrix2<f64>) {
+type Matrix4 = SMatrix<f64, 4, 4>;
+
+/// Mass, damping and stiffness of the linear model in coordinates `[zs, φ, zu1, zu2]`, and the
+/// tire stiffness and damping matrices.
+fn mck(p: &Params) -> (Matrix4, Matrix4, Matrix4, Matrix2<f64>, Matrix2<f64>) {
     // Corner kinematics: [zs1, zs2] = T [zs, φ].
     let t = Matrix2::new(1.0, -p.a, 1.0, p.b);
     let block = |front: f64, rear: f64| {
         let d = Matrix2::new(front, 0.0, 0.0, rear);
-        let mut m = SMatrix::<f64, 4, 4>::zeros();
+        let mut m = Matrix4::zeros();
         m.fixed_view_mut::<2, 2>(0, 0).copy_from(&(t.transpose() * d * t));
         m.fixed_view_mut::<2, 2>(0, 2).copy_from(&(-t.transpose() * d));
         m.fixed_view_mut::<2, 2>(2, 0).copy_from(&(-d * t));
@@ -53,7 +54,7 @@ fn mck(
     kv += kt;
     let mut cv = c.fixed_view_mut::<2, 2>(2, 2);
     cv += ct;
-    let m = SMatrix::<f64, 4, 4>::from_diagonal(&nalgebra::Vector4::new(
+    let m = Matrix4::from_diagonal(&nalgebra::Vector4::new(
         p.body_mass,
         p.pitch_inertia,
         p.unsprung_mass_front,

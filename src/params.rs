@@ -235,5 +235,5 @@ impl Params {
 }
 
 fn unknown_field(name: &str) -> Error {
-    Error::invalid("params", name, format!("one of {} or damper_law", NUMERIC_FIELDS.join(", ")))
+    Error::invalid("params", name, format!("a numeric field: one of {}", NUMERIC_FIELDS.join(", ")))
 }

@@ -159,7 +159,7 @@ impl RoadSpec {
     /// The time span the road is defined over, s (`inf` for generated roads).
     pub fn duration(&self) -> f64 {
         match self {
-            RoadSpec::Profile { front, dt, .. } => (front.len() - 1) as f64 * dt,
+            RoadSpec::Profile { front, dt, .. } => front.len().saturating_sub(1) as f64 * dt,
             _ => f64::INFINITY,
         }
     }
@@ -183,7 +183,7 @@ fn check_profile(field: &str, heights: &[f64]) -> Result<()> {
         return Err(Error::range(field, heights.len() as f64, "at least 2 samples"));
     }
     if let Some((i, v)) = heights.iter().enumerate().find(|(_, v)| !v.is_finite()) {
-        return Err(Error::range(&format!("{field}[{i}]"), *v, "a finite height in m"));
+        return Err(Error::range(format!("{field}[{i}]"), *v, "a finite height in m"));
     }
     Ok(())
 }
@@ -242,6 +242,9 @@ pub struct RoadState {
 /// Resample `heights` (period `from`) onto period `to` by linear interpolation, holding the last
 /// value past the end.
 pub fn resample(heights: &[f64], from: f64, to: f64) -> Vec<f64> {
+    if heights.is_empty() {
+        return Vec::new();
+    }
     let span = (heights.len() - 1) as f64 * from;
     let n = (span / to + 1e-9).floor() as usize + 1;
     (0..n)

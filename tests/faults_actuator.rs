@@ -299,7 +299,6 @@ fn stuck_value_is_forgotten_on_reset() {
 /// A stuck fault installed by `set_fault` freezes at the force at its own onset (500 N), not at
 /// the value frozen by an earlier, already replaced stuck fault (100 N).
 #[test]
-#[ignore = "bug: Car::set_fault keeps FaultState::frozen, so a new Stuck fault replays the force frozen by the previous one (100 N instead of 500 N)"]
 fn stuck_fault_installed_by_set_fault_freezes_at_its_own_onset() {
     let (first, second) = stuck_twice(false);
     assert_eq!(first.force[0], 100.0);

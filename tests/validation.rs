@@ -222,7 +222,6 @@ fn check_covers_profile_duration() {
 /// An empty (unvalidated) profile covers nothing: `check_covers` must return an error rather
 /// than panic or claim an astronomically long road.
 #[test]
-#[ignore = "bug: RoadSpec::duration computes (front.len() - 1) * dt without a guard: an empty profile underflows (panic in debug, ~1.8e16 s in release) so check_covers(1.0) is Ok"]
 fn check_covers_rejects_empty_profile() {
     let empty = profile(vec![], None);
     let result = std::panic::catch_unwind(|| empty.check_covers(1.0));
