@@ -100,6 +100,13 @@ impl GlConfig {
             return Err(Error::range("alpha", self.alpha, format!("[-{GL_MAX_ORDER}, {GL_MAX_ORDER}]")));
         }
         positive("dt", self.dt)?;
+        if !(self.dt.powf(-self.alpha).is_finite() && self.dt.powf(-self.alpha) > 0.0) {
+            return Err(Error::range(
+                "dt",
+                self.dt,
+                format!("> 0 with dt^-alpha finite (alpha = {})", self.alpha),
+            ));
+        }
         let (field, len) = match self.memory {
             Some(l) => ("memory", l),
             None => ("max_memory", self.max_memory),
@@ -227,7 +234,8 @@ impl GrunwaldLetnikov {
     fn window_dot(&self, w: &[f64], m: usize) -> f64 {
         let len = self.buffer.len();
         let first = (len - self.head).min(m);
-        dot(&w[..first], &self.buffer[self.head..self.head + first]) + dot(&w[first..m], &self.buffer[..m - first])
+        dot(&w[..first], &self.buffer[self.head..self.head + first])
+            + dot(&w[first..m], &self.buffer[..m - first])
     }
 
     /// Feed sample `x_k` and return the operator's output `y_k`. O(L), no allocation.
@@ -327,8 +335,12 @@ impl OustaloupConfig {
         }
         let (lo, hi) = self.band;
         positive("band[0]", lo)?;
-        if !(hi.is_finite() && hi > lo) {
-            return Err(Error::range("band[1]", hi, format!("finite and > band[0] = {lo} rad/s")));
+        if !(hi.is_finite() && hi > lo && (hi / lo).is_finite()) {
+            return Err(Error::range(
+                "band[1]",
+                hi,
+                format!("finite and > band[0] = {lo} rad/s, with a finite ratio band[1]/band[0]"),
+            ));
         }
         Ok(())
     }

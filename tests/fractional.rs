@@ -184,7 +184,7 @@ fn gl_half_derivative_of_sqrt() {
     let exact = PI.sqrt() / 2.0;
     let err = (steps / 10..=steps).map(|i| (y[i] - exact).abs() / exact).fold(0.0, f64::max);
     eprintln!("D^0.5 sqrt(t): h = {h}, max relative error on [0.1, 1] = {err:.3e}");
-    assert!(err < 2e-3, "{err}");
+    assert!(err < 1e-4, "{err}");
 }
 
 /// Caputo relaxation `D^α y = −y`, `y(0) = 1`, by the implicit GL scheme through `affine_next`.
@@ -273,7 +273,10 @@ fn gl_short_memory_error_is_bounded_and_decreases_with_memory() {
         let err = (0..=steps).map(|i| (y[i] - reference[i]).abs()).fold(0.0, f64::max);
         // Podlubny: |E| ≤ M (L h)^{−α} / |Γ(1 − α)| with M = sup|f − f(0)| = 1.
         let bound = (memory as f64 * h).powf(-alpha) / gamma(1.0 - alpha).abs();
-        eprintln!("short memory L = {memory} ({} s): max error vs full {err:.3e}, bound {bound:.3e}", memory as f64 * h);
+        eprintln!(
+            "short memory L = {memory} ({} s): max error vs full {err:.3e}, bound {bound:.3e}",
+            memory as f64 * h
+        );
         assert!(err <= bound, "L {memory}: {err} > {bound}");
         assert!(err < last, "L {memory}: {err} not below {last}");
         last = err;
@@ -286,8 +289,9 @@ fn gl_short_memory_error_is_bounded_and_decreases_with_memory() {
 #[test]
 fn gl_affine_next_predicts_step_and_ring_buffer_wraps() {
     for (caputo, memory, alpha) in [(true, 7, 0.5), (false, 7, 0.5), (true, 1, 0.8), (false, 13, -0.7)] {
-        let mut op = GrunwaldLetnikov::new(&GlConfig::new(alpha, 0.01).with_memory(memory).with_caputo(caputo))
-            .unwrap();
+        let mut op =
+            GrunwaldLetnikov::new(&GlConfig::new(alpha, 0.01).with_memory(memory).with_caputo(caputo))
+                .unwrap();
         let xs: Vec<f64> = (0..40).map(|k| (0.37 * k as f64).sin() + 0.5).collect();
         for (k, &x) in xs.iter().enumerate() {
             let (g, o) = op.affine_next();
@@ -296,7 +300,8 @@ fn gl_affine_next_predicts_step_and_ring_buffer_wraps() {
             // Direct sum over the last `memory` samples.
             let n = (k + 1).min(memory);
             let x0 = if caputo && alpha > 0.0 { xs[0] } else { 0.0 };
-            let direct: f64 = (0..n).map(|j| op.weights()[j] * (xs[k - j] - x0)).sum::<f64>() * 0.01f64.powf(-alpha);
+            let direct: f64 =
+                (0..n).map(|j| op.weights()[j] * (xs[k - j] - x0)).sum::<f64>() * 0.01f64.powf(-alpha);
             assert!((y - direct).abs() < 1e-9 * (1.0 + direct.abs()), "k {k}: {y} vs {direct}");
         }
         // Reset gives the same outputs again.
@@ -344,6 +349,7 @@ fn gl_rejects_bad_settings() {
         (GlConfig::new(0.5, 1e-3).with_memory(0), "memory"),
         (GlConfig::new(0.5, 1e-3).with_memory(MAX_MEMORY + 1), "memory"),
         (GlConfig { max_memory: 0, ..GlConfig::new(0.5, 1e-3) }, "max_memory"),
+        (GlConfig::new(2.0, 1e-200), "dt"),
     ];
     for (config, field) in bad {
         match GrunwaldLetnikov::new(&config) {
@@ -400,7 +406,8 @@ fn oustaloup_continuous_response_follows_s_alpha() {
         // One decade inside the band [1e-3, 1e4].
         let (em, ep) = response_errors(alpha, 1e-2, 1e3, |w| f.frequency_response(w));
         // One and a half decades inside.
-        let (em15, ep15) = response_errors(alpha, 10f64.powf(-1.5), 10f64.powf(2.5), |w| f.frequency_response(w));
+        let (em15, ep15) =
+            response_errors(alpha, 10f64.powf(-1.5), 10f64.powf(2.5), |w| f.frequency_response(w));
         eprintln!(
             "Oustaloup continuous alpha {alpha}: [1e-2, 1e3] mag {:.3} %, phase {ep:.2} deg; \
              [3.2e-2, 3.2e2] mag {:.3} %, phase {ep15:.2} deg",
@@ -476,7 +483,8 @@ fn oustaloup_on_a_sine_matches_the_analytic_fractional_derivative() {
             // Against the analytic ω^α sin(ωt + απ/2) sample by sample. A fractional integral of
             // order β = −α started at t = 0 keeps a memory tail t^{β−1}/(ω Γ(β)) (+ O(t^{β−3})),
             // which the filter reproduces (its slowest poles are far below ω).
-            let tail = |t: f64| if alpha < 0.0 { t.powf(-alpha - 1.0) / (omega * gamma(-alpha)) } else { 0.0 };
+            let tail =
+                |t: f64| if alpha < 0.0 { t.powf(-alpha - 1.0) / (omega * gamma(-alpha)) } else { 0.0 };
             let max_err = (start..steps)
                 .map(|k| {
                     let t = k as f64 * dt;
@@ -517,7 +525,9 @@ fn oustaloup_agrees_with_gl_on_a_sine() {
         }
     }
     let rel = worst / omega.powf(alpha);
-    eprintln!("Oustaloup vs GL on sin(10 t), alpha 0.5, t in [20, 30] s: max difference / amplitude {rel:.3e}");
+    eprintln!(
+        "Oustaloup vs GL on sin(10 t), alpha 0.5, t in [20, 30] s: max difference / amplitude {rel:.3e}"
+    );
     assert!(rel < 0.03, "{rel}");
 }
 
@@ -560,6 +570,7 @@ fn oustaloup_rejects_bad_settings() {
         (OustaloupConfig { band: (0.0, 1e4), ..base }, "band[0]"),
         (OustaloupConfig { band: (1e4, 1e-3), ..base }, "band[1]"),
         (OustaloupConfig { band: (1.0, f64::INFINITY), ..base }, "band[1]"),
+        (OustaloupConfig { band: (1e-300, 1e300), ..base }, "band[1]"),
     ];
     for (config, field) in bad {
         match Oustaloup::new(&config) {

@@ -113,3 +113,20 @@ def simulate(
     record: bool = True,
     initial_state: Sequence[float] | None = None,
 ) -> dict[str, Any]: ...
+
+# fractional
+def gl(
+    x: Sequence[float] | npt.ArrayLike,
+    alpha: float,
+    dt: float,
+    memory: int | None = None,
+    caputo: bool = True,
+) -> npt.NDArray[np.float64]: ...
+def oustaloup(
+    x: Sequence[float] | npt.ArrayLike,
+    alpha: float,
+    dt: float,
+    order: int = 5,
+    band: tuple[float, float] = (1e-3, 1e4),
+    method: Literal["exact", "tustin"] | str = "exact",
+) -> npt.NDArray[np.float64]: ...

@@ -52,7 +52,11 @@ pub(crate) fn gl<'py>(
     let xs = x.as_slice()?;
     let memory = match memory {
         Some(m) if m < 1 || m > MAX_MEMORY as i64 => {
-            return Err(to_py(Error::range("memory", m as f64, format!("an integer in [1, {MAX_MEMORY}] samples"))))
+            return Err(to_py(Error::range(
+                "memory",
+                m as f64,
+                format!("an integer in [1, {MAX_MEMORY}] samples"),
+            )))
         }
         Some(m) => Some(m as usize),
         None if xs.len() > MAX_MEMORY => {

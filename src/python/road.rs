@@ -10,6 +10,9 @@ use crate::road::{iso_class_roughness, RoadSpec, RoadState};
 
 const DEFAULT_SPEED: f64 = 60.0 / 3.6;
 
+/// `(front, rear)` road heights as numpy arrays.
+type HeightPair<'py> = (Bound<'py, PyArray1<f64>>, Bound<'py, PyArray1<f64>>);
+
 /// A road input: ISO 8608 random road, the paper's literal form, a bump, a pothole or flat.
 /// Build one with the static methods; every road carries the vehicle speed (m/s).
 #[pyclass(frozen, module = "halfcar_gym._core")]
@@ -80,7 +83,7 @@ impl Road {
         dt: f64,
         seed: u64,
         wheelbase: f64,
-    ) -> PyResult<(Bound<'py, PyArray1<f64>>, Bound<'py, PyArray1<f64>>)> {
+    ) -> PyResult<HeightPair<'py>> {
         sample_road(py, &self.spec, duration, dt, seed, wheelbase)
     }
 
@@ -96,7 +99,7 @@ fn sample_road<'py>(
     dt: f64,
     seed: u64,
     wheelbase: f64,
-) -> PyResult<(Bound<'py, PyArray1<f64>>, Bound<'py, PyArray1<f64>>)> {
+) -> PyResult<HeightPair<'py>> {
     positive("duration", duration).map_err(to_py)?;
     positive("dt", dt).map_err(to_py)?;
     positive("wheelbase", wheelbase).map_err(to_py)?;
@@ -204,7 +207,7 @@ impl RoadProfile {
         duration: f64,
         dt: f64,
         wheelbase: f64,
-    ) -> PyResult<(Bound<'py, PyArray1<f64>>, Bound<'py, PyArray1<f64>>)> {
+    ) -> PyResult<HeightPair<'py>> {
         sample_road(py, &self.spec, duration, dt, 0, wheelbase)
     }
 
