@@ -523,7 +523,8 @@ impl EnvCar {
             substeps += 1;
             let o = &rec.outputs;
             let cap = |v: f64| if v.is_finite() { v.min(COST_CAP) } else { COST_CAP };
-            let defl = (o.deflection[0] / p.travel_limit).powi(2) + (o.deflection[1] / p.travel_limit).powi(2);
+            let defl =
+                (o.deflection[0] / p.travel_limit).powi(2) + (o.deflection[1] / p.travel_limit).powi(2);
             let tire = (o.tire_load[0] / static_load[0]).powi(2) + (o.tire_load[1] / static_load[1]).powi(2);
             cost += w.body_acc * cap(o.body_acc.powi(2))
                 + w.pitch_acc * cap(o.pitch_acc.powi(2))
@@ -539,7 +540,8 @@ impl EnvCar {
         }
         self.steps += 1;
         let terminated = self.diverged || self.travel;
-        let truncated = !terminated && self.steps >= cfg.max_episode_steps;
+        // Both may hold at the last step, as with Gymnasium's TimeLimit.
+        let truncated = self.steps >= cfg.max_episode_steps;
         let mut reward = -cost / substeps.max(1) as f64;
         if terminated {
             reward -= w.termination * f64::from(cfg.max_episode_steps.saturating_sub(self.steps));
@@ -584,10 +586,17 @@ impl EnvCar {
             at += cfg.preview;
         }
         if cfg.observe_fault {
-            let e = self.car.last().effectiveness;
+            let e = self.effectiveness();
             out[at] = scaled(e[0], 1.0);
             out[at + 1] = scaled(e[1], 1.0);
         }
+    }
+
+    /// Actuator effectiveness `[front, rear]` at the current time (1 healthy, 0 dead).
+    #[inline]
+    pub fn effectiveness(&self) -> [f64; 2] {
+        let t = self.car.time();
+        self.car.fault().actuators().map(|a| a.effectiveness(t))
     }
 
     /// Write the info values (length [`INFO_DIM`], layout of the `INFO_*` offsets) into `out`.
@@ -595,7 +604,7 @@ impl EnvCar {
     pub fn info(&self, out: &mut [f64]) {
         let last = self.car.last();
         out[INFO_INDICATORS..INFO_INDICATORS + 6].copy_from_slice(&indicators(&last.outputs));
-        out[INFO_EFFECTIVENESS..INFO_EFFECTIVENESS + 2].copy_from_slice(&last.effectiveness);
+        out[INFO_EFFECTIVENESS..INFO_EFFECTIVENESS + 2].copy_from_slice(&self.effectiveness());
         out[INFO_STATE..INFO_STATE + STATE_DIM].copy_from_slice(self.car.state());
         out[INFO_FORCE..INFO_FORCE + 2].copy_from_slice(&last.force);
         out[INFO_ROAD..INFO_ROAD + 2].copy_from_slice(&last.road);

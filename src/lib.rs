@@ -4,6 +4,8 @@
 //! The numerical core has no Python in it; the bindings live in [`python`] behind the
 //! `python` feature.
 #![warn(missing_docs)]
+// Numeric kernels index several parallel fixed-size arrays by the same axle/node index.
+#![allow(clippy::needless_range_loop)]
 
 pub mod actuator;
 pub mod batch;

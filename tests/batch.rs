@@ -54,8 +54,11 @@ fn config(mode: ActionMode) -> EnvConfig {
     }
 }
 
+/// One step of one car: observation, reward, terminated, truncated.
+type Transition = (Vec<f32>, f64, bool, bool);
+
 /// Lone cars seeded `seed + i`, stepped under the same actions, with a reset after each end.
-fn lone_trajectories(cfg: &EnvConfig, n: usize, seed: u64, steps: usize) -> Vec<Vec<(Vec<f32>, f64, bool, bool)>> {
+fn lone_trajectories(cfg: &EnvConfig, n: usize, seed: u64, steps: usize) -> Vec<Vec<Transition>> {
     let cfg = Arc::new(cfg.clone());
     (0..n)
         .map(|i| {
@@ -91,7 +94,11 @@ fn batch_cars_match_lone_cars_for_any_size_and_thread_count() {
                     for (i, car) in lone.iter().enumerate() {
                         let (obs, reward, term, trunc) = &car[k];
                         assert_eq!(&out.obs[i * d..(i + 1) * d], &obs[..], "{mode:?} n={n} car {i} step {k}");
-                        assert_eq!(out.reward[i].to_bits(), reward.to_bits(), "{mode:?} n={n} car {i} step {k}");
+                        assert_eq!(
+                            out.reward[i].to_bits(),
+                            reward.to_bits(),
+                            "{mode:?} n={n} car {i} step {k}"
+                        );
                         assert_eq!((out.terminated[i], out.truncated[i]), (*term, *trunc));
                         ended += usize::from(*term || *trunc);
                     }
@@ -104,7 +111,8 @@ fn batch_cars_match_lone_cars_for_any_size_and_thread_count() {
 
 #[test]
 fn next_step_autoreset_ignores_the_action_and_returns_the_reset_observation() {
-    let cfg = EnvConfig { max_episode_steps: 3, road: RoadSpec::Flat { speed_mps: 10.0 }, ..EnvConfig::default() };
+    let cfg =
+        EnvConfig { max_episode_steps: 3, road: RoadSpec::Flat { speed_mps: 10.0 }, ..EnvConfig::default() };
     let d = cfg.obs_dim();
     let mut batch = Batch::new(cfg.clone(), 2, 1, 0).unwrap();
     let mut out = Out::new(2, d);

@@ -4,6 +4,7 @@ The numerics live in the Rust extension ``halfcar_gym._core``; this package adds
 front: :func:`simulate`, roads, faults, and (later) the Gymnasium environments.
 """
 
+from . import _registration  # noqa: F401  (registers halfcar_gym/HalfCar-v0)
 from ._core import (
     INDICATORS,
     STATE_NAMES,

@@ -22,7 +22,9 @@ class SimulationResult:
             (rad/s²), ``defl_front``, ``defl_rear`` (m), ``tire_load_front``, ``tire_load_rear`` (N).
         series: time series, one sample per plant step: ``t`` (s), the six indicator keys,
             ``force_front``/``force_rear`` (delivered, N), ``command_front``/``command_rear`` (N),
-            ``road_front``/``road_rear`` (m) and ``state`` (steps × 8, see ``STATE_NAMES``).
+            ``road_front``/``road_rear`` (m) and ``state`` (steps × 8, see ``STATE_NAMES``); named
+            controllers add ``control`` (one row per control period: ``t, S_heave, S_pitch,
+            Ṡ_heave, Ṡ_pitch, K_heave, K_pitch``).
         extra: ``body_acc_wk`` (ISO 2631-1 Wk-weighted body acceleration RMS, m/s²),
             ``travel_hits_*``, ``liftoff_steps_*`` and ``peak_force_*`` (N) per axle.
         diverged_at: time (s) at which the state stopped being finite, or None.
@@ -46,11 +48,13 @@ def simulate(
     control_period: float | None = None,
     record: bool = True,
     initial_state: np.ndarray | None = None,
+    controller_params: Mapping[str, float | str] | None = None,
 ) -> SimulationResult:
     """Drive one car for ``duration`` seconds and measure it.
 
     Args:
-        controller: ``"passive"``, or a callable mapping the state (numpy array of 8:
+        controller: a name of ``CONTROLLER_NAMES`` (``passive``, ``smc``, ``fosmc``,
+            ``rbf_fosmc``, ``rbf_fosmc_ftc``), or a callable mapping the state (numpy array of 8:
             ``STATE_NAMES``) to the commanded forces ``(front, rear)`` in N.
         duration: simulated time, s.
         dt: plant (RK4) step, s.
@@ -61,6 +65,7 @@ def simulate(
         control_period: how often the controller is asked, s (a multiple of ``dt``; default ``dt``).
         record: keep the time series.
         initial_state: state at t = 0 (default static equilibrium).
+        controller_params: overrides of :func:`controller_defaults` for a named controller.
     """
     out = _core.simulate(
         controller,

@@ -6,7 +6,14 @@
 //! replaced by the fractional-order law without touching the environment.
 use crate::car::Car;
 
+pub mod family;
+pub mod ftc;
+pub mod rbf;
+pub mod reference;
+pub mod sliding;
 pub mod smc;
+
+pub use family::{Controller, ControllerConfig, ControllerKind, CONTROLLER_NAMES};
 
 /// A sliding-mode law whose two switching gains are chosen from outside every control period.
 pub trait GainScheduledLaw: Send + Sync {

@@ -98,8 +98,8 @@ impl GainScheduledLaw for Smc {
         // episode start, so it is the high-passed position relative to the start.
         let decay = (-self.params.hp_corner * dt).exp();
         let rate = [x[HEAVE_RATE], x[PITCH_RATE]];
-        for i in 0..2 {
-            self.hp[i] = decay * self.hp[i] + (1.0 - decay) / self.params.hp_corner * rate[i];
+        for (e, v) in self.hp.iter_mut().zip(rate) {
+            *e = decay * *e + (1.0 - decay) / self.params.hp_corner * v;
         }
         let s = self.surfaces(car);
         let p = car.params();

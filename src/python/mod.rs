@@ -3,6 +3,7 @@
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 
+mod controller;
 mod fault;
 mod fractional;
 mod linear;
@@ -28,6 +29,8 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(linear::modes, m)?)?;
     m.add_function(wrap_pyfunction!(linear::wk_gain, m)?)?;
     m.add_function(wrap_pyfunction!(simulate::simulate, m)?)?;
+    m.add_function(wrap_pyfunction!(controller::controller_defaults, m)?)?;
+    m.add("CONTROLLER_NAMES", crate::control::CONTROLLER_NAMES.to_vec())?;
     m.add_function(wrap_pyfunction!(fractional::gl, m)?)?;
     m.add_function(wrap_pyfunction!(fractional::oustaloup, m)?)?;
     m.add("INDICATORS", crate::metrics::INDICATORS.to_vec())?;

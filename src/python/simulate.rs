@@ -71,11 +71,13 @@ fn initial(state: Option<Vec<f64>>) -> PyResult<State> {
 }
 
 /// Run one car for `duration` s and return `{"metrics", "extra", "series", "diverged_at"}`.
-/// `controller` is `"passive"` or a callable taking the state (numpy array of 8, see
-/// `STATE_NAMES`) and returning the two commanded forces `(front, rear)` in N, called every
-/// `control_period` s (default: every plant step `dt`).
+/// `controller` is a name of `CONTROLLER_NAMES` (tuned by `controller_params`, see
+/// `controller_defaults`) or a callable taking the state (numpy array of 8, see `STATE_NAMES`)
+/// and returning the two commanded forces `(front, rear)` in N, called every `control_period` s
+/// (default: every plant step `dt`). Named controllers add `series["control"]`, one row per
+/// control period: `t, S_heave, S_pitch, Ṡ_heave, Ṡ_pitch, K_heave, K_pitch`.
 #[pyfunction]
-#[pyo3(signature = (controller, *, duration, dt=1e-3, road=None, fault=None, seed=0, params=None, control_period=None, record=true, initial_state=None))]
+#[pyo3(signature = (controller, *, duration, dt=1e-3, road=None, fault=None, seed=0, params=None, control_period=None, record=true, initial_state=None, controller_params=None))]
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn simulate<'py>(
     py: Python<'py>,
@@ -89,6 +91,7 @@ pub(crate) fn simulate<'py>(
     control_period: Option<f64>,
     record: bool,
     initial_state: Option<Vec<f64>>,
+    controller_params: Option<&Bound<'py, PyDict>>,
 ) -> PyResult<Bound<'py, PyDict>> {
     positive("duration", duration).map_err(to_py)?;
     positive("dt", dt).map_err(to_py)?;
@@ -106,22 +109,22 @@ pub(crate) fn simulate<'py>(
     car.reset(seed, initial(initial_state)?);
     let steps = step_count(duration, dt);
 
+    let mut sliding: Vec<ControlRow> = Vec::new();
     let result = if let Ok(name) = controller.extract::<String>() {
-        match name.as_str() {
-            "passive" => {
-                let Ok(result) = py.detach(|| {
-                    run::<std::convert::Infallible>(&mut car, steps, every, record, |_| Ok([0.0; 2]))
-                });
-                result
-            }
-            other => {
-                return Err(to_py(Error::invalid(
-                    "controller",
-                    other,
-                    "\"passive\" or a callable state -> (front_n, rear_n)",
-                )))
-            }
-        }
+        let config = super::controller::config_from(&name, controller_params)?;
+        let mut law = config.build(every as f64 * dt).map_err(to_py)?;
+        let keep_control = record && config.kind != crate::control::ControllerKind::Passive;
+        let Ok(result) = py.detach(|| {
+            run::<std::convert::Infallible>(&mut car, steps, every, record, |car| {
+                let command = law.command(car);
+                if keep_control {
+                    let (s, k) = (law.sliding(), law.gains());
+                    sliding.push([car.time(), s[0], s[1], s[2], s[3], k[0], k[1]]);
+                }
+                Ok(command)
+            })
+        });
+        result
     } else if controller.is_callable() {
         run(&mut car, steps, every, record, |car| call_controller(py, controller, car))?
     } else {
@@ -129,7 +132,7 @@ pub(crate) fn simulate<'py>(
             "controller must be a name (str) or a callable state -> (front_n, rear_n)",
         ));
     };
-    to_dict(py, &result)
+    to_dict(py, &result, &sliding)
 }
 
 fn call_controller(py: Python<'_>, controller: &Bound<'_, PyAny>, car: &Car) -> PyResult<[f64; 2]> {
@@ -147,7 +150,10 @@ fn call_controller(py: Python<'_>, controller: &Bound<'_, PyAny>, car: &Car) -> 
     Ok([forces[0], forces[1]])
 }
 
-fn to_dict<'py>(py: Python<'py>, result: &RunResult) -> PyResult<Bound<'py, PyDict>> {
+/// Control-period rows of a named controller: `t, S_heave, S_pitch, Ṡ_heave, Ṡ_pitch, K_heave, K_pitch`.
+type ControlRow = [f64; 7];
+
+fn to_dict<'py>(py: Python<'py>, result: &RunResult, control: &[ControlRow]) -> PyResult<Bound<'py, PyDict>> {
     let s = &result.summary;
     let metrics = PyDict::new(py);
     for (name, v) in INDICATORS.iter().zip(s.rms) {
@@ -174,6 +180,10 @@ fn to_dict<'py>(py: Python<'py>, result: &RunResult) -> PyResult<Bound<'py, PyDi
         }
         let state = Array2::from_shape_fn((ser.state.len(), STATE_DIM), |(i, j)| ser.state[i][j]);
         series.set_item("state", state.into_pyarray(py))?;
+        if !control.is_empty() {
+            let rows = Array2::from_shape_fn((control.len(), 7), |(i, j)| control[i][j]);
+            series.set_item("control", rows.into_pyarray(py))?;
+        }
     }
     let out = PyDict::new(py);
     out.set_item("metrics", metrics)?;

@@ -28,6 +28,8 @@ const INFO_LAYOUT: [(&str, usize, usize); 8] = [
     ("travel_exceeded", env::INFO_TRAVEL, env::INFO_TRAVEL + 1),
 ];
 
+type ResetReturn<'py> = (Bound<'py, PyArray2<f32>>, Bound<'py, PyArray2<f64>>);
+
 type StepReturn<'py> = (
     Bound<'py, PyArray2<f32>>,
     Bound<'py, PyArray1<f64>>,
@@ -51,15 +53,15 @@ pub(crate) struct VecCore {
     obs_names: Vec<String>,
 }
 
-fn reward_weights(d: Option<&Bound<'_, PyDict>>) -> PyResult<RewardWeights> {
+fn weights_from(d: Option<&Bound<'_, PyDict>>) -> PyResult<RewardWeights> {
     let mut w = RewardWeights::default();
     if let Some(d) = d {
         for (k, v) in d.iter() {
             let name: String =
                 k.extract().map_err(|_| PyTypeError::new_err("reward_weights keys must be str"))?;
-            let value: f64 = v.extract().map_err(|_| {
-                PyTypeError::new_err(format!("reward_weights[{name:?}] must be a number"))
-            })?;
+            let value: f64 = v
+                .extract()
+                .map_err(|_| PyTypeError::new_err(format!("reward_weights[{name:?}] must be a number")))?;
             w.set(&name, value).map_err(to_py)?;
         }
     }
@@ -121,7 +123,11 @@ impl VecCore {
             return Err(to_py(Error::range("num_envs", num_envs as f64, "an integer in [1, 16777216]")));
         }
         if !(1..=u32::MAX as i64).contains(&max_episode_steps) {
-            return Err(to_py(Error::range("max_episode_steps", max_episode_steps as f64, "an integer >= 1")));
+            return Err(to_py(Error::range(
+                "max_episode_steps",
+                max_episode_steps as f64,
+                "an integer >= 1",
+            )));
         }
         if !(0..=1024).contains(&num_threads) {
             return Err(to_py(Error::range(
@@ -143,7 +149,7 @@ impl VecCore {
             control_steps: control_steps(Some(control_period), dt)?,
             max_episode_steps: max_episode_steps as u32,
             action_mode: ActionMode::parse(action_mode).map_err(to_py)?,
-            reward: reward_weights(reward_weights)?,
+            reward: weights_from(reward_weights)?,
             preview: preview as usize,
             preview_spacing_m: preview_spacing,
             observe_fault,
@@ -223,7 +229,7 @@ impl VecCore {
         py: Python<'py>,
         seed: Option<u64>,
         mask: Option<PyReadonlyArray1<'py, bool>>,
-    ) -> PyResult<(Bound<'py, PyArray2<f32>>, Bound<'py, PyArray2<f64>>)> {
+    ) -> PyResult<ResetReturn<'py>> {
         let mask: Option<Vec<bool>> = mask.map(|m| m.as_array().to_vec());
         self.batch.reset(seed, mask.as_deref(), &mut self.obs, &mut self.info).map_err(to_py)?;
         Ok((self.obs_array(py)?, self.info_array(py)?))
@@ -232,7 +238,11 @@ impl VecCore {
     /// One control period for every car under `actions` (float64, shape (N, 2)); next-step
     /// autoreset. Wrong shape or a non-finite value raises ValueError (naming the car) and
     /// changes nothing. Returns `(obs, reward, terminated, truncated, info)`.
-    fn step<'py>(&mut self, py: Python<'py>, actions: PyReadonlyArray2<'py, f64>) -> PyResult<StepReturn<'py>> {
+    fn step<'py>(
+        &mut self,
+        py: Python<'py>,
+        actions: PyReadonlyArray2<'py, f64>,
+    ) -> PyResult<StepReturn<'py>> {
         let n = self.n();
         if actions.shape() != [n, 2] {
             return Err(PyValueError::new_err(format!(
@@ -258,6 +268,11 @@ impl VecCore {
     }
 
     fn __repr__(&self) -> String {
-        format!("VecCore(num_envs={}, obs_dim={}, threads={})", self.n(), self.batch.obs_dim(), self.threads())
+        format!(
+            "VecCore(num_envs={}, obs_dim={}, threads={})",
+            self.n(),
+            self.batch.obs_dim(),
+            self.threads()
+        )
     }
 }

@@ -1,0 +1,272 @@
+"""The shared engine of the single and the vector environment: keyword validation, the Rust
+batch (:class:`halfcar_gym._core.VecCore`), per-car road and fault samplers, and info dicts."""
+
+from __future__ import annotations
+
+import math
+import numbers
+from collections.abc import Mapping, Sequence
+from typing import Any
+
+import numpy as np
+
+from .. import _core
+from .._core import Fault, Road, RoadProfile
+
+#: Keyword arguments both environments accept, with their defaults.
+DEFAULTS: dict[str, Any] = {
+    "action_mode": "force",
+    "road": None,
+    "faults": None,
+    "params": None,
+    "control_period": 0.01,
+    "max_episode_steps": 1000,
+    "reward_weights": None,
+    "num_threads": None,
+    "render_mode": None,
+    "preview": 0,
+    "preview_spacing": 0.5,
+    "observe_fault": False,
+    "terminate_on_travel": True,
+    "k_max": None,
+    "dt": 1e-3,
+}
+
+RENDER_MODES = ["rgb_array"]
+_SEED_LIMIT = 2**63
+
+
+class RoadSampler:
+    """Draws an ISO 8608 road per episode: a class uniformly from ``classes`` and a speed (m/s)
+    uniformly from ``speed_mps = (low, high)``.
+
+    Any object with a ``sample(rng) -> Road | RoadProfile`` method can be passed as ``road``;
+    ``rng`` is the car's :class:`numpy.random.Generator` (seeded with the car's seed).
+    """
+
+    def __init__(
+        self, classes: Sequence[str] = ("A", "B", "C"), speed_mps: tuple[float, float] = (10.0, 30.0)
+    ):
+        classes = tuple(classes)
+        if not classes:
+            raise ValueError("RoadSampler classes must name at least one ISO 8608 class (A-H)")
+        for c in classes:
+            Road.iso8608(c)  # raises ValueError naming road_class
+        low, high = (float(v) for v in speed_mps)
+        if not (math.isfinite(low) and math.isfinite(high) and 0 < low <= high):
+            raise ValueError(
+                f"RoadSampler speed_mps = {speed_mps!r}: expected (low, high) with 0 < low <= high"
+            )
+        self.classes, self.speed_mps = classes, (low, high)
+
+    def sample(self, rng: np.random.Generator) -> Road:
+        """One road."""
+        c = self.classes[int(rng.integers(len(self.classes)))]
+        return Road.iso8608(c, float(rng.uniform(*self.speed_mps)))
+
+    def __repr__(self) -> str:
+        return f"RoadSampler(classes={self.classes!r}, speed_mps={self.speed_mps!r})"
+
+
+def _is_sampler(obj: Any) -> bool:
+    if isinstance(obj, (Road, RoadProfile, Fault)):
+        return False  # Road.sample(duration) samples heights, it is not a sampler of roads
+    return callable(getattr(obj, "sample", None)) or callable(obj)
+
+
+def _draw(sampler: Any, rng: np.random.Generator) -> Any:
+    return sampler.sample(rng) if callable(getattr(sampler, "sample", None)) else sampler(rng)
+
+
+def _int(name: str, value: Any, low: int, high: int | None = None) -> int:
+    if isinstance(value, bool) or not isinstance(value, numbers.Integral):
+        raise ValueError(f"{name} = {value!r}: expected an integer >= {low}")
+    value = int(value)
+    if value < low or (high is not None and value > high):
+        rng = f"[{low}, {high}]" if high is not None else f">= {low}"
+        raise ValueError(f"{name} = {value}: expected an integer in {rng}")
+    return value
+
+
+def _float(name: str, value: Any) -> float:
+    if isinstance(value, bool) or not isinstance(value, numbers.Real) or not math.isfinite(float(value)):
+        raise ValueError(f"{name} = {value!r}: expected a finite number")
+    if float(value) <= 0:
+        raise ValueError(f"{name} = {value!r}: expected a number > 0")
+    return float(value)
+
+
+def check_kwargs(kwargs: Mapping[str, Any]) -> dict[str, Any]:
+    """The defaults overridden by ``kwargs``; unknown names and bad values raise ValueError."""
+    unknown = sorted(set(kwargs) - set(DEFAULTS))
+    if unknown:
+        raise ValueError(f"unknown keyword argument(s) {unknown}: expected some of {sorted(DEFAULTS)}")
+    cfg = {**DEFAULTS, **kwargs}
+    if cfg["action_mode"] not in ("force", "gain"):
+        raise ValueError(f"action_mode = {cfg['action_mode']!r}: expected 'force' or 'gain'")
+    if cfg["render_mode"] is not None and cfg["render_mode"] not in RENDER_MODES:
+        raise ValueError(f"render_mode = {cfg['render_mode']!r}: expected None or one of {RENDER_MODES}")
+    road = cfg["road"]
+    if road is not None and not isinstance(road, (Road, RoadProfile)) and not _is_sampler(road):
+        raise ValueError(f"road = {road!r}: expected a Road, a RoadProfile or a sampler with .sample(rng)")
+    faults = cfg["faults"]
+    if faults is not None and not isinstance(faults, Fault) and not _is_sampler(faults):
+        raise ValueError(f"faults = {faults!r}: expected a Fault or a sampler with .sample(rng)")
+    if cfg["params"] is not None and not isinstance(cfg["params"], Mapping):
+        raise ValueError(f"params = {cfg['params']!r}: expected a dict of parameter name to value")
+    if cfg["reward_weights"] is not None and not isinstance(cfg["reward_weights"], Mapping):
+        raise ValueError(
+            f"reward_weights = {cfg['reward_weights']!r}: expected a dict of term name to weight"
+        )
+    cfg["control_period"] = _float("control_period", cfg["control_period"])
+    cfg["dt"] = _float("dt", cfg["dt"])
+    cfg["preview_spacing"] = _float("preview_spacing", cfg["preview_spacing"])
+    cfg["max_episode_steps"] = _int("max_episode_steps", cfg["max_episode_steps"], 1)
+    cfg["preview"] = _int("preview", cfg["preview"], 0, 64)
+    if cfg["num_threads"] is not None:
+        cfg["num_threads"] = _int("num_threads", cfg["num_threads"], 0, 1024)
+    if cfg["k_max"] is not None:
+        k = tuple(cfg["k_max"])
+        if len(k) != 2:
+            raise ValueError(f"k_max = {cfg['k_max']!r}: expected two numbers (heave m/s², pitch rad/s²)")
+        cfg["k_max"] = (_float("k_max[0]", k[0]), _float("k_max[1]", k[1]))
+    for name in ("observe_fault", "terminate_on_travel"):
+        if not isinstance(cfg[name], (bool, np.bool_)):
+            raise ValueError(f"{name} = {cfg[name]!r}: expected True or False")
+    return cfg
+
+
+class Engine:
+    """``num_envs`` cars in one Rust batch, with the samplers and info conversion around it."""
+
+    def __init__(self, num_envs: int, cfg: dict[str, Any], num_threads: int):
+        self.num_envs = num_envs
+        self.cfg = cfg
+        road, faults = cfg["road"], cfg["faults"]
+        self.road_sampler = road if road is not None and _is_sampler(road) else None
+        self.fault_sampler = faults if faults is not None and _is_sampler(faults) else None
+        self.core = _core.VecCore(
+            num_envs,
+            action_mode=cfg["action_mode"],
+            road=None if self.road_sampler is not None else road,
+            fault=None if self.fault_sampler is not None else faults,
+            params=None if cfg["params"] is None else dict(cfg["params"]),
+            control_period=cfg["control_period"],
+            dt=cfg["dt"],
+            max_episode_steps=cfg["max_episode_steps"],
+            reward_weights=None if cfg["reward_weights"] is None else dict(cfg["reward_weights"]),
+            num_threads=num_threads,
+            preview=cfg["preview"],
+            preview_spacing=cfg["preview_spacing"],
+            observe_fault=bool(cfg["observe_fault"]),
+            terminate_on_travel=bool(cfg["terminate_on_travel"]),
+            k_max=cfg["k_max"],
+        )
+        self.obs_dim = self.core.obs_dim
+        self.obs_names = self.core.obs_names
+        self.layout = self.core.info_layout()
+        self.indicators = self.core.indicator_names()
+        self.car_rngs: list[np.random.Generator] | None = None
+        self.last_info: np.ndarray | None = None
+        self.seeded = False
+
+    # ---- per-car samplers -------------------------------------------------------------------
+    def _resample(self, i: int) -> None:
+        assert self.car_rngs is not None
+        if self.road_sampler is not None:
+            self.core.set_road(i, _draw(self.road_sampler, self.car_rngs[i]))
+        if self.fault_sampler is not None:
+            self.core.set_fault(i, _draw(self.fault_sampler, self.car_rngs[i]))
+
+    def reset(
+        self, seed: int | None, options: Mapping[str, Any] | None, np_random: np.random.Generator
+    ) -> tuple[np.ndarray, np.ndarray]:
+        options = dict(options or {})
+        unknown = sorted(set(options) - {"road", "fault", "faults", "reset_mask"})
+        if unknown:
+            raise ValueError(f"unknown reset option(s) {unknown}: expected some of road, fault, reset_mask")
+        n = self.num_envs
+        if seed is not None:
+            seed = _int("seed", seed, 0, _SEED_LIMIT - n)
+        elif not self.seeded:
+            seed = int(np_random.integers(0, 2**62))
+        mask = options.get("reset_mask")
+        if mask is not None:
+            mask = np.asarray(mask)
+            if mask.shape != (n,) or mask.dtype != np.bool_:
+                raise ValueError(
+                    f"reset_mask must be a bool array of shape ({n},), got {mask.dtype} {mask.shape}"
+                )
+        selected = range(n) if mask is None else np.flatnonzero(mask).tolist()
+        if seed is not None:
+            self.seeded = True
+            if self.car_rngs is None:
+                self.car_rngs = [np.random.default_rng(seed + i) for i in range(n)]
+            for i in selected:
+                self.car_rngs[i] = np.random.default_rng(seed + i)
+        for key, setter in (("road", self.core.set_road), ("fault", self.core.set_fault)):
+            value = options.get(key, options.get("faults") if key == "fault" else None)
+            if value is None:
+                continue
+            per_car = value if isinstance(value, (list, tuple)) else [value] * n
+            if len(per_car) != n:
+                raise ValueError(f"options[{key!r}] must be one value or a list of {n}, got {len(per_car)}")
+            for i in selected:
+                setter(i, per_car[i])
+        for i in selected:
+            if self.road_sampler is not None and options.get("road") is None:
+                self._resample_one("road", i)
+            if self.fault_sampler is not None and options.get("fault", options.get("faults")) is None:
+                self._resample_one("fault", i)
+        obs, info = self.core.reset(seed, mask)
+        self.last_info = info
+        return obs, info
+
+    def _resample_one(self, what: str, i: int) -> None:
+        assert self.car_rngs is not None
+        if what == "road":
+            self.core.set_road(i, _draw(self.road_sampler, self.car_rngs[i]))
+        else:
+            self.core.set_fault(i, _draw(self.fault_sampler, self.car_rngs[i]))
+
+    def step(self, actions: Any) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        n = self.num_envs
+        try:
+            a = np.asarray(actions, dtype=np.float64)
+        except (TypeError, ValueError) as e:
+            raise ValueError(f"actions cannot be read as float64 numbers of shape ({n}, 2): {e}") from e
+        if a.shape == (2 * n,) and n == 1:
+            a = a.reshape(1, 2)
+        if a.shape != (n, 2):
+            raise ValueError(
+                f"actions must have shape ({n}, 2) (one row per car: front, rear), got {a.shape}"
+            )
+        bad = ~np.isfinite(a)
+        if bad.any():
+            i, j = np.argwhere(bad)[0]
+            raise ValueError(f"actions[{i}][{j}] of car {i} is {a[i, j]}: expected a finite number")
+        obs, reward, terminated, truncated, info = self.core.step(np.ascontiguousarray(a))
+        self.last_info = info
+        if self.road_sampler is not None or self.fault_sampler is not None:
+            for i in np.flatnonzero(terminated | truncated).tolist():
+                # Drawn now, used by the next-step autoreset (or the next reset).
+                self._resample(i)
+        return obs, reward, terminated, truncated, info
+
+    # ---- info -------------------------------------------------------------------------------
+    def info_dict(self, info: np.ndarray, row: int | None = None) -> dict[str, Any]:
+        """Info of every car (``row=None``, arrays with a leading N axis) or of car ``row``."""
+        out: dict[str, Any] = {}
+        data = info if row is None else info[row]
+        for key, start, stop in self.layout:
+            block = data[..., start:stop]
+            if key == "indicators":
+                for k, name in enumerate(self.indicators):
+                    out[name] = block[..., k].copy() if row is None else float(block[k])
+            elif key in ("diverged", "travel_exceeded"):
+                out[key] = block[..., 0] > 0.5 if row is None else bool(block[0] > 0.5)
+            elif key == "t":
+                out[key] = block[..., 0].copy() if row is None else float(block[0])
+            else:
+                out[key] = block.copy()
+        return out

@@ -1,0 +1,169 @@
+"""The single half-car environment (``halfcar_gym/HalfCar-v0`` with ``gymnasium.make``)."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+from gymnasium import spaces
+
+from . import render as _render
+from ._engine import RENDER_MODES, Engine, check_kwargs
+
+OBS_CLIP = 10.0
+
+
+class HalfCarEnv(gym.Env[np.ndarray, np.ndarray]):
+    """
+    ## Description
+
+    A nonlinear half car (body heave and pitch, two wheels, cubic springs, quadratic dampers,
+    tires) drives over a road with two active suspension actuators, front and rear, that may be
+    faulty. The agent commands the actuators every control period (default 10 ms = 10 RK4 plant
+    steps of 1 ms) to keep the ride comfortable (low body and pitch acceleration) without hitting
+    the bump stops or unloading the tires. The simulation runs in Rust; the vector form
+    (``gymnasium.make_vec``) steps thousands of cars in one call.
+
+    ## Action Space
+
+    ``Box(-1, 1, (2,), float32)``: ``(front, rear)``; values outside [-1, 1] are clipped.
+
+    | `action_mode` | Meaning |
+    |---|---|
+    | `"force"` (default) | commanded forces `a · force_limit` N (default ±3 kN) per actuator |
+    | `"gain"` | switching gains `k = (a + 1)/2 · k_max` of a sliding-mode law run inside Rust every period: heave surface (m/s², default k_max 10) and pitch surface (rad/s², default 5) |
+
+    ## Observation Space
+
+    ``Box(-10, 10, (D,), float32)``: sensor readings divided by a scale, clipped to ±10
+    (non-finite values read 0). Names are in ``env.obs_names``.
+
+    | Index | Observation | Unit | Scale |
+    |---|---|---|---|
+    | 0 | body heave velocity | m/s | 0.2 |
+    | 1 | pitch rate | rad/s | 0.2 |
+    | 2, 3 | suspension deflection front, rear | m | travel limit (0.1) |
+    | 4, 5 | deflection rate front, rear | m/s | 0.5 |
+    | 6, 7 | wheel velocity front, rear | m/s | 1 |
+    | 8 | body heave acceleration | m/s² | 2 |
+    | 9 | pitch acceleration | rad/s² | 1 |
+    | 10, 11 | last applied action (clipped) | – | 1 |
+    | gain mode: next 4 | sliding variables s_heave, s_pitch, ṡ_heave, ṡ_pitch | m/s, rad/s, m/s², rad/s² | 0.1, 0.1, 2, 2 |
+    | `preview=K`: next K | road height j·`preview_spacing` ahead of the front wheel minus the height under it (j = 1..K) | m | 0.05 |
+    | `observe_fault=True`: last 2 | actuator effectiveness front, rear (1 healthy, 0 dead) | – | 1 |
+
+    ## Rewards
+
+    ``r = −(w_body_acc·c1 + w_pitch_acc·c2 + w_deflection·c3 + w_tire_load·c4 + w_effort·c5)``,
+    each ``c`` the mean over the period's plant steps of a normalised square (capped at 100):
+    ``(z̈s / 1 m/s²)²``, ``(φ̈ / 1 rad/s²)²``, ``Σ (dᵢ / travel_limit)²``, ``Σ (Fᵢ / static tire loadᵢ)²``,
+    ``Σ (uᵢ / force_limit)²``. Default weights: body_acc 1, pitch_acc 0.5, deflection 1,
+    tire_load 0.5, effort 0.01. On termination the reward also gets
+    ``−termination · (max_episode_steps − steps)`` (default termination weight 5), so that ending
+    an episode early never pays. A passive car on the default road earns about −1 per step.
+
+    ## Starting State
+
+    At rest in static equilibrium at the start of the road; the road realisation follows the seed.
+
+    ## Episode End
+
+    1. Termination: a suspension goes beyond its travel limit (±0.1 m; disable with
+       ``terminate_on_travel=False``) — ``info["travel_exceeded"]``.
+    2. Termination: the state diverges (non-finite, |pitch| > 1 rad, a rate beyond 100, or a
+       wheel more than 1 m from the road) — ``info["diverged"]``.
+    3. Truncation: ``max_episode_steps`` control periods (default 1000 = 10 s).
+
+    ## Info
+
+    ``body_acc`` (m/s²), ``pitch_acc`` (rad/s²), ``defl_front``, ``defl_rear`` (m),
+    ``tire_load_front``, ``tire_load_rear`` (N): the six indicators at the end of the step;
+    ``fault_effectiveness`` (2,); privileged ``state`` (8,, see ``halfcar_gym.STATE_NAMES``),
+    ``force`` (delivered, N), ``road`` (heights, m), ``t`` (s), ``diverged``, ``travel_exceeded``.
+
+    ## Arguments
+
+    ```python
+    >>> import gymnasium as gym, halfcar_gym
+    >>> env = gym.make("halfcar_gym/HalfCar-v0", action_mode="gain", road=halfcar_gym.Road.iso8608("C", 20.0))
+    >>> obs, info = env.reset(seed=0, options={"fault": halfcar_gym.Fault.gain(0.5, 0.5)})
+    ```
+
+    | Parameter | Type | Default | Description |
+    |---|---|---|---|
+    | `action_mode` | str | `"force"` | `"force"` or `"gain"` |
+    | `road` | Road, RoadProfile or sampler | ISO 8608 B at 60 km/h | a sampler has `.sample(rng)` (e.g. `RoadSampler`) and is drawn every episode |
+    | `faults` | Fault or sampler | healthy | actuator faults, fixed or drawn every episode |
+    | `params` | dict | Table 1 | overrides of `halfcar_gym.default_params()` |
+    | `control_period` | float | 0.01 | s, a whole multiple of `dt` |
+    | `dt` | float | 0.001 | plant (RK4) step, s |
+    | `max_episode_steps` | int | 1000 | control periods before truncation |
+    | `reward_weights` | dict | see Rewards | `body_acc`, `pitch_acc`, `deflection`, `tire_load`, `effort`, `termination` |
+    | `preview` | int | 0 | road preview points (0-64) |
+    | `preview_spacing` | float | 0.5 | m between preview points |
+    | `observe_fault` | bool | False | add the actuator effectiveness to the observation |
+    | `terminate_on_travel` | bool | True | end the episode at the bump stop |
+    | `k_max` | (float, float) | (10, 5) | largest gains in gain mode |
+    | `num_threads` | int | all cores | vector env only (ignored here) |
+    | `render_mode` | str | None | `"rgb_array"` |
+
+    ``reset(options=...)`` takes ``road`` and ``fault`` (applied from this reset on).
+
+    ## Version History
+    * v0: initial version.
+    """  # noqa: E501 (tables)
+
+    metadata = {"render_modes": RENDER_MODES, "render_fps": 100}
+
+    def __init__(self, **kwargs: Any):
+        cfg = check_kwargs(kwargs)
+        self._engine = Engine(1, cfg, num_threads=1)
+        self.render_mode = cfg["render_mode"]
+        self.metadata = {**self.metadata, "render_fps": int(round(1.0 / cfg["control_period"]))}
+        self.obs_names = list(self._engine.obs_names)
+        self.action_space = spaces.Box(-1.0, 1.0, shape=(2,), dtype=np.float32)
+        self.observation_space = spaces.Box(
+            -OBS_CLIP, OBS_CLIP, shape=(self._engine.obs_dim,), dtype=np.float32
+        )
+        self._params = {**_default_geometry(), **(cfg["params"] or {})}
+
+    def reset(
+        self, *, seed: int | None = None, options: dict[str, Any] | None = None
+    ) -> tuple[np.ndarray, dict[str, Any]]:
+        super().reset(seed=seed)
+        obs, info = self._engine.reset(seed, options, self.np_random)
+        return obs[0], self._engine.info_dict(info, 0)
+
+    def step(self, action: np.ndarray) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
+        try:
+            a = np.asarray(action, dtype=np.float64)
+        except (TypeError, ValueError) as e:
+            raise ValueError(f"action of car 0 cannot be read as two float64 numbers: {e}") from e
+        if a.shape != (2,):
+            raise ValueError(f"action of car 0 must have shape (2,) (front, rear), got {a.shape}")
+        obs, reward, terminated, truncated, info = self._engine.step(a.reshape(1, 2))
+        return (
+            obs[0],
+            float(reward[0]),
+            bool(terminated[0]),
+            bool(truncated[0]),
+            self._engine.info_dict(info, 0),
+        )
+
+    def render(self) -> np.ndarray | None:
+        if self.render_mode is None:
+            gym.logger.warn("render() called without a render_mode; pass render_mode='rgb_array' to make()")
+            return None
+        info = self._engine.last_info
+        row = info[0]
+        layout = {k: (a, b) for k, a, b in self._engine.layout}
+        s, r = layout["state"], layout["road"]
+        return _render.draw(row[s[0] : s[1]], row[r[0] : r[1]], self._params["a"], self._params["b"])
+
+
+def _default_geometry() -> dict[str, float]:
+    from .._core import default_params
+
+    p = default_params()
+    return {"a": p["a"], "b": p["b"]}

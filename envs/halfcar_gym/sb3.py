@@ -1,0 +1,173 @@
+"""stable-baselines3 adapter: :func:`to_sb3` turns the native vector environment into an SB3
+``VecEnv`` (same-step reset, ``terminal_observation`` and ``TimeLimit.truncated`` in per-car info
+dicts), usable under ``VecMonitor`` and ``VecNormalize``.
+
+This module imports stable-baselines3 (and so torch); ``import halfcar_gym`` does not.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable, Sequence
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+from stable_baselines3.common.vec_env.base_vec_env import VecEnv, VecEnvIndices, VecEnvObs, VecEnvStepReturn
+
+from .envs.vector import HalfCarVectorEnv
+
+__all__ = ["HalfCarSB3VecEnv", "to_sb3"]
+
+
+class HalfCarSB3VecEnv(VecEnv):
+    """An SB3 ``VecEnv`` over a :class:`~halfcar_gym.envs.HalfCarVectorEnv`.
+
+    A car whose episode ends is reset in the same step (SB3's convention): its info dict holds
+    ``terminal_observation`` (the last observation of the ended episode) and
+    ``TimeLimit.truncated`` (truncated and not terminated, for PPO's bootstrap), and the returned
+    observation is the first of the new episode. ``seed(s)`` seeds car i with ``s + i`` at the
+    next reset; ``set_options`` passes ``road``/``fault`` options to the next reset.
+
+    The cars live in one Rust batch, so ``get_attr``/``set_attr``/``env_method`` act on the one
+    vector env and return its value once per requested index.
+    """
+
+    def __init__(self, vector_env: HalfCarVectorEnv):
+        base = vector_env.unwrapped
+        if not isinstance(base, HalfCarVectorEnv):
+            raise ValueError(
+                f"vector_env must be a HalfCarVectorEnv (from make_vec), got {type(base).__name__}"
+            )
+        self.venv = base
+        self._engine = base._engine
+        self._actions: np.ndarray | None = None
+        super().__init__(base.num_envs, base.single_observation_space, base.single_action_space)
+
+    # ---- core API ---------------------------------------------------------------------------
+    def reset(self) -> VecEnvObs:
+        n = self.num_envs
+        seeds = self._seeds
+        options = self._merged_options()
+        if all(s is None for s in seeds):
+            obs, info = self.venv.reset(options=options)
+        elif all(s is not None for s in seeds) and all(s == seeds[0] + i for i, s in enumerate(seeds)):
+            obs, info = self.venv.reset(seed=int(seeds[0]), options=options)
+        else:
+            # Arbitrary per-car seeds: one masked reset per seeded car.
+            obs, info = self.venv.reset(options=options)
+            for i, s in enumerate(seeds):
+                if s is not None:
+                    mask = np.zeros(n, dtype=bool)
+                    mask[i] = True
+                    self._engine.core.reset(int(s) - i, mask)
+            obs, raw = self._engine.core.reset(None, np.zeros(n, dtype=bool))
+            info = self._engine.info_dict(raw)
+        self.reset_infos = [self._row(info, i) for i in range(n)]
+        self._reset_seeds()
+        self._reset_options()
+        return obs
+
+    def step_async(self, actions: np.ndarray) -> None:
+        self._actions = actions
+
+    def step_wait(self) -> VecEnvStepReturn:
+        if self._actions is None:
+            raise RuntimeError("step_async must be called before step_wait")
+        obs, reward, terminated, truncated, raw = self._engine.step(self._actions)
+        self._actions = None
+        dones = terminated | truncated
+        info = self._engine.info_dict(raw)
+        infos = [self._row(info, i) for i in range(self.num_envs)]
+        for i in range(self.num_envs):
+            infos[i]["TimeLimit.truncated"] = bool(truncated[i] and not terminated[i])
+        if dones.any():
+            idx = np.flatnonzero(dones)
+            terminal = obs[idx].copy()
+            new_obs, new_raw = self._engine.core.reset(None, dones)
+            self._engine.last_info = new_raw
+            new_info = self._engine.info_dict(new_raw)
+            obs = new_obs
+            for k, i in enumerate(idx.tolist()):
+                infos[i]["terminal_observation"] = terminal[k]
+                self.reset_infos[i] = self._row(new_info, i)
+        return obs, reward.astype(np.float32), dones, infos
+
+    def close(self) -> None:
+        self.venv.close()
+
+    # ---- attributes and methods ---------------------------------------------------------------
+    def get_attr(self, attr_name: str, indices: VecEnvIndices = None) -> list[Any]:
+        value = getattr(self.venv, attr_name)
+        return [value for _ in self._get_indices(indices)]
+
+    def set_attr(self, attr_name: str, value: Any, indices: VecEnvIndices = None) -> None:
+        setattr(self.venv, attr_name, value)
+
+    def env_method(
+        self, method_name: str, *method_args, indices: VecEnvIndices = None, **method_kwargs
+    ) -> list[Any]:
+        result = getattr(self.venv, method_name)(*method_args, **method_kwargs)
+        picked = list(self._get_indices(indices))
+        if isinstance(result, (tuple, list)) and len(result) == self.num_envs:
+            return [result[i] for i in picked]
+        return [result for _ in picked]
+
+    def env_is_wrapped(self, wrapper_class: type[gym.Wrapper], indices: VecEnvIndices = None) -> list[bool]:
+        return [False for _ in self._get_indices(indices)]
+
+    def get_images(self) -> Sequence[np.ndarray | None]:
+        if self.venv.render_mode != "rgb_array":
+            return [None for _ in range(self.num_envs)]
+        return list(self.venv.render() or ())
+
+    def set_options(self, options: list[dict] | dict | None = None) -> None:
+        """Options (``road``, ``fault``) for the next reset: one dict for all cars or one per car.
+
+        Unlike SB3's default this does not deep-copy: roads and faults are immutable."""
+        if options is None:
+            options = {}
+        if isinstance(options, dict):
+            self._options = [dict(options) for _ in range(self.num_envs)]
+        else:
+            if len(options) != self.num_envs:
+                raise ValueError(
+                    f"set_options: expected one dict or a list of {self.num_envs}, got {len(options)}"
+                )
+            self._options = [dict(o) for o in options]
+
+    # ---- helpers ----------------------------------------------------------------------------
+    def _merged_options(self) -> dict[str, Any] | None:
+        opts = self._options
+        if not any(opts):
+            return None
+        keys = set().union(*(o.keys() for o in opts))
+        unknown = keys - {"road", "fault"}
+        if unknown:
+            raise ValueError(f"unknown option(s) {sorted(unknown)} in set_options: expected road, fault")
+        merged: dict[str, Any] = {}
+        for key in keys:
+            values = [o.get(key) for o in opts]
+            if any(v is None for v in values):
+                raise ValueError(f"set_options: {key!r} must be given for every car or none")
+            merged[key] = values
+        return merged
+
+    @staticmethod
+    def _row(info: dict[str, Any], i: int) -> dict[str, Any]:
+        out: dict[str, Any] = {}
+        for key, value in info.items():
+            v = value[i]
+            out[key] = v.copy() if isinstance(v, np.ndarray) else v.item()
+        return out
+
+    def _get_indices(self, indices: VecEnvIndices) -> Iterable[int]:
+        if indices is None:
+            return range(self.num_envs)
+        if isinstance(indices, int):
+            return [indices]
+        return indices
+
+
+def to_sb3(vector_env: HalfCarVectorEnv) -> HalfCarSB3VecEnv:
+    """The SB3 ``VecEnv`` over ``vector_env`` (a ``make_vec("halfcar_gym/HalfCar-v0", ...)``)."""
+    return HalfCarSB3VecEnv(vector_env)

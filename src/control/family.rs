@@ -1,0 +1,202 @@
+//! The reference controllers of the paper as one family behind the [`Controller`] trait:
+//! `passive`, `smc`, `fosmc`, `rbf_fosmc` (the paper's FRSMC) and `rbf_fosmc_ftc` (FRFTC).
+use super::ftc::{EffectivenessEstimator, FtcParams};
+use super::rbf::{RbfGain, RbfParams};
+use super::sliding::{SlidingModeLaw, SlidingParams};
+use crate::car::Car;
+use crate::error::{Error, Result};
+
+/// A controller that turns the car's (privileged) state into two commanded forces each control
+/// period. State is per car; nothing allocates after construction.
+pub trait Controller: Send + Sync {
+    /// Forget all internal state (episode reset).
+    fn reset(&mut self);
+
+    /// Commanded forces `[front, rear]` (N) for the next control period.
+    fn command(&mut self, car: &Car) -> [f64; 2];
+
+    /// `[S_heave, S_pitch, Ṡ_heave, Ṡ_pitch]` of the last command (zeros for `passive`).
+    fn sliding(&self) -> [f64; 4] {
+        [0.0; 4]
+    }
+
+    /// Switching gains `[K_heave, K_pitch]` used by the last command.
+    fn gains(&self) -> [f64; 2] {
+        [0.0; 2]
+    }
+}
+
+/// Which member of the family.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum ControllerKind {
+    /// No actuator force.
+    Passive,
+    /// Integer-order SMC (α = 0), fixed switching gain.
+    Smc,
+    /// Fractional-order SMC, fixed switching gain.
+    Fosmc,
+    /// Fractional-order SMC with the RBF-scheduled switching gain (FRSMC).
+    RbfFosmc,
+    /// RBF-FOSMC with online effectiveness/bias estimation and command rescaling (FRFTC).
+    RbfFosmcFtc,
+}
+
+/// Names, in the order of [`ControllerKind`].
+pub const CONTROLLER_NAMES: [&str; 5] = ["passive", "smc", "fosmc", "rbf_fosmc", "rbf_fosmc_ftc"];
+
+impl ControllerKind {
+    /// Parse a name of [`CONTROLLER_NAMES`].
+    pub fn parse(name: &str) -> Result<Self> {
+        Ok(match name {
+            "passive" => ControllerKind::Passive,
+            "smc" => ControllerKind::Smc,
+            "fosmc" => ControllerKind::Fosmc,
+            "rbf_fosmc" => ControllerKind::RbfFosmc,
+            "rbf_fosmc_ftc" => ControllerKind::RbfFosmcFtc,
+            other => {
+                return Err(Error::invalid(
+                    "controller",
+                    other,
+                    format!("one of {} or a callable", CONTROLLER_NAMES.join(", ")),
+                ))
+            }
+        })
+    }
+
+    /// Whether the surface is fractional by default.
+    fn default_alpha(self) -> f64 {
+        match self {
+            ControllerKind::Passive | ControllerKind::Smc => 0.0,
+            _ => 0.5,
+        }
+    }
+}
+
+/// Everything that defines a controller of the family.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ControllerConfig {
+    /// Family member.
+    pub kind: ControllerKind,
+    /// Sliding-mode law.
+    pub sliding: SlidingParams,
+    /// RBF gain scheduler (used by `rbf_*`).
+    pub rbf: RbfParams,
+    /// Fault tolerance (used by `rbf_fosmc_ftc`).
+    pub ftc: FtcParams,
+}
+
+impl ControllerConfig {
+    /// The documented defaults of `kind`.
+    pub fn defaults(kind: ControllerKind) -> Self {
+        let sliding = SlidingParams { alpha: kind.default_alpha(), ..SlidingParams::default() };
+        ControllerConfig {
+            kind,
+            sliding,
+            rbf: RbfParams::around(sliding.gain[0], sliding.boundary[0]),
+            ftc: FtcParams::default(),
+        }
+    }
+
+    /// Check every field; `smc` must keep α = 0.
+    pub fn validate(&self) -> Result<()> {
+        self.sliding.validate()?;
+        self.rbf.validate()?;
+        self.ftc.validate()?;
+        if self.kind == ControllerKind::Smc && self.sliding.alpha != 0.0 {
+            return Err(Error::range("alpha", self.sliding.alpha, "0 for smc (use fosmc for α > 0)"));
+        }
+        Ok(())
+    }
+
+    /// A controller with this configuration, called every `dt` seconds.
+    pub fn build(&self, dt: f64) -> Result<Box<dyn Controller>> {
+        self.validate()?;
+        let law = || SlidingModeLaw::new(self.sliding, dt);
+        let rbf = |i: usize| RbfGain::new(self.rbf, self.sliding.gain[i]);
+        Ok(match self.kind {
+            ControllerKind::Passive => Box::new(Passive),
+            ControllerKind::Smc | ControllerKind::Fosmc => Box::new(FixedGain { law: law()? }),
+            ControllerKind::RbfFosmc | ControllerKind::RbfFosmcFtc => Box::new(RbfScheduled {
+                law: law()?,
+                rbf: [rbf(0)?, rbf(1)?],
+                ftc: match self.kind {
+                    ControllerKind::RbfFosmcFtc => Some(EffectivenessEstimator::new(self.ftc, dt)?),
+                    _ => None,
+                },
+            }),
+        })
+    }
+}
+
+/// No force at all.
+struct Passive;
+
+impl Controller for Passive {
+    fn reset(&mut self) {}
+
+    fn command(&mut self, _car: &Car) -> [f64; 2] {
+        [0.0; 2]
+    }
+}
+
+/// SMC or FOSMC with the configured switching gains.
+struct FixedGain {
+    law: SlidingModeLaw,
+}
+
+impl Controller for FixedGain {
+    fn reset(&mut self) {
+        self.law.reset();
+    }
+
+    fn command(&mut self, car: &Car) -> [f64; 2] {
+        let gains = self.law.params().gain;
+        self.law.demand(car, gains)
+    }
+
+    fn sliding(&self) -> [f64; 4] {
+        self.law.last_sliding()
+    }
+
+    fn gains(&self) -> [f64; 2] {
+        self.law.params().gain
+    }
+}
+
+/// FOSMC whose switching gains come from one RBF network per surface, optionally with fault
+/// compensation.
+struct RbfScheduled {
+    law: SlidingModeLaw,
+    rbf: [RbfGain; 2],
+    ftc: Option<EffectivenessEstimator>,
+}
+
+impl Controller for RbfScheduled {
+    fn reset(&mut self) {
+        self.law.reset();
+        self.rbf.iter_mut().for_each(RbfGain::reset);
+        if let Some(ftc) = &mut self.ftc {
+            ftc.reset();
+        }
+    }
+
+    fn command(&mut self, car: &Car) -> [f64; 2] {
+        // The gains learn from the sliding variables of the previous period, then act on this one.
+        let s = self.law.last_sliding();
+        let phi = self.law.params().boundary;
+        let gains = [self.rbf[0].update(s[0], s[2], phi[0]), self.rbf[1].update(s[1], s[3], phi[1])];
+        let desired = self.law.demand(car, gains);
+        match &mut self.ftc {
+            Some(ftc) => ftc.compensate(car, desired),
+            None => desired,
+        }
+    }
+
+    fn sliding(&self) -> [f64; 4] {
+        self.law.last_sliding()
+    }
+
+    fn gains(&self) -> [f64; 2] {
+        [self.rbf[0].gain(), self.rbf[1].gain()]
+    }
+}

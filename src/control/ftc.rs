@@ -1,0 +1,146 @@
+//! Fault tolerance made explicit (paper-notes C6): an online estimate of each actuator's
+//! effectiveness δ and bias β, and the command rescaled so that the force that reaches the car is
+//! the force the law asked for.
+//!
+//! The delivered corner forces are observable from the body's accelerometers and the
+//! suspension's deflection sensors: `u_delivered = G⁻¹ M_s [z̈s, φ̈] − F_passive`. Each actuator's
+//! `u_delivered = δ u + β` is fitted by recursive least squares with exponential forgetting on the
+//! (saturated) commands that produced it; the next command is `(u_desired − β̂)/δ̂`.
+use crate::car::Car;
+use crate::error::{in_range, positive, Result};
+use crate::plant;
+
+/// Tuning of an [`EffectivenessEstimator`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FtcParams {
+    /// Forgetting time constant of the least squares, s.
+    pub memory_s: f64,
+    /// Smallest effectiveness the command is rescaled by, `(0, 1]`.
+    pub min_effectiveness: f64,
+    /// Commands smaller than this (N) carry too little information and are not learnt from.
+    pub excitation_n: f64,
+}
+
+impl Default for FtcParams {
+    fn default() -> Self {
+        FtcParams { memory_s: 0.5, min_effectiveness: 0.2, excitation_n: 20.0 }
+    }
+}
+
+impl FtcParams {
+    /// Check every field.
+    pub fn validate(&self) -> Result<()> {
+        positive("ftc_memory_s", self.memory_s)?;
+        in_range("ftc_min_effectiveness", self.min_effectiveness, 1e-3, 1.0)?;
+        in_range("ftc_excitation_n", self.excitation_n, 0.0, f64::MAX)?;
+        Ok(())
+    }
+}
+
+/// Per-actuator recursive least squares on `y = δ u + β` in units of the force limit.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Rls {
+    theta: [f64; 2],
+    p: [[f64; 2]; 2],
+}
+
+impl Default for Rls {
+    fn default() -> Self {
+        Rls { theta: [1.0, 0.0], p: [[10.0, 0.0], [0.0, 10.0]] }
+    }
+}
+
+impl Rls {
+    fn update(&mut self, u: f64, y: f64, forget: f64) {
+        let phi = [u, 1.0];
+        let p_phi = [self.p[0][0] * phi[0] + self.p[0][1], self.p[1][0] * phi[0] + self.p[1][1]];
+        let denom = forget + phi[0] * p_phi[0] + p_phi[1];
+        let k = [p_phi[0] / denom, p_phi[1] / denom];
+        let err = y - (self.theta[0] * phi[0] + self.theta[1]);
+        self.theta[0] += k[0] * err;
+        self.theta[1] += k[1] * err;
+        for i in 0..2 {
+            for j in 0..2 {
+                self.p[i][j] = (self.p[i][j] - k[i] * p_phi[j]) / forget;
+            }
+        }
+        // Keep the covariance bounded when excitation is poor.
+        let trace = self.p[0][0] + self.p[1][1];
+        if !(trace.is_finite() && trace < 1e4) {
+            *self = Rls { theta: self.theta, ..Rls::default() };
+        }
+    }
+}
+
+/// Online estimate of `[δ, β]` for both actuators.
+#[derive(Debug, Clone, PartialEq)]
+pub struct EffectivenessEstimator {
+    params: FtcParams,
+    forget: f64,
+    rls: [Rls; 2],
+    /// The saturated command of the last call, N, and whether there was one.
+    last_command: Option<[f64; 2]>,
+}
+
+impl EffectivenessEstimator {
+    /// An estimator called every `dt` seconds.
+    pub fn new(params: FtcParams, dt: f64) -> Result<Self> {
+        params.validate()?;
+        positive("control_period", dt)?;
+        Ok(EffectivenessEstimator {
+            params,
+            forget: (-dt / params.memory_s).exp(),
+            rls: [Rls::default(); 2],
+            last_command: None,
+        })
+    }
+
+    /// Forget everything: healthy again.
+    pub fn reset(&mut self) {
+        self.rls = [Rls::default(); 2];
+        self.last_command = None;
+    }
+
+    /// Estimated effectiveness `[δ̂1, δ̂2]` (before clamping).
+    pub fn effectiveness(&self) -> [f64; 2] {
+        [self.rls[0].theta[0], self.rls[1].theta[0]]
+    }
+
+    /// Estimated bias `[β̂1, β̂2]`, N.
+    pub fn bias(&self, force_limit: f64) -> [f64; 2] {
+        [self.rls[0].theta[1] * force_limit, self.rls[1].theta[1] * force_limit]
+    }
+
+    /// Learn from what the last command delivered, then turn the desired forces `desired` (N)
+    /// into the command to send.
+    #[inline]
+    pub fn compensate(&mut self, car: &Car, desired: [f64; 2]) -> [f64; 2] {
+        let p = car.params();
+        let limit = p.force_limit;
+        if let Some(sent) = self.last_command {
+            let delivered = delivered_force(car);
+            for i in 0..2 {
+                if sent[i].abs() >= self.params.excitation_n {
+                    self.rls[i].update(sent[i] / limit, delivered[i] / limit, self.forget);
+                }
+            }
+        }
+        let command: [f64; 2] = std::array::from_fn(|i| {
+            let delta = self.rls[i].theta[0].clamp(self.params.min_effectiveness, 1.0);
+            ((desired[i] - self.rls[i].theta[1] * limit) / delta).clamp(-limit, limit)
+        });
+        self.last_command = Some(command);
+        command
+    }
+}
+
+/// Actuator forces (N) that reached the car in the last step, from the measured body
+/// accelerations and suspension deflections.
+#[inline]
+pub fn delivered_force(car: &Car) -> [f64; 2] {
+    let (p, out) = (car.params(), &car.last().outputs);
+    let passive = plant::passive_force(p, out.deflection, out.deflection_rate);
+    let (heave, moment) = (p.body_mass * out.body_acc, p.pitch_inertia * out.pitch_acc);
+    let l = p.a + p.b;
+    [(p.b * heave - moment) / l - passive[0], (p.a * heave + moment) / l - passive[1]]
+}
