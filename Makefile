@@ -21,8 +21,8 @@ demo: build
 lint: .venv/.deps build
 	cargo fmt --all -- --check
 	cargo clippy --all-targets --features python -- -D warnings
-	$(PY) -m ruff check envs agents tests
-	$(PY) -m ruff format --check envs agents tests
+	$(PY) -m ruff check envs agents tests scripts benches
+	$(PY) -m ruff format --check envs agents tests scripts benches
 
 rust-test:
 	cargo test --release

@@ -13,8 +13,9 @@ import platform
 import time
 
 import gymnasium as gym
-import halfcar_gym  # noqa: F401  (registers the env)
 import numpy as np
+
+import halfcar_gym  # noqa: F401  (registers the env)
 
 
 def measure(num_envs: int, threads: int, seconds: float, action_mode: str) -> float:

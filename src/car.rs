@@ -88,7 +88,7 @@ impl Car {
         self.last = StepRecord {
             outputs: plant::outputs(&self.params, &self.state, &road, [0.0; 2]),
             road: road.height,
-            effectiveness: [1.0; 2],
+            effectiveness: [self.fault.front.effectiveness(0.0), self.fault.rear.effectiveness(0.0)],
             ..StepRecord::default()
         };
     }

@@ -79,7 +79,8 @@ def simulate(
         record=record,
         initial_state=None
         if initial_state is None
-        else [float(v) for v in np.asarray(initial_state).ravel()],
+        else np.asarray(initial_state, dtype=float).ravel().tolist(),
+        controller_params=dict(controller_params) if controller_params is not None else None,
     )
     return SimulationResult(
         metrics=out["metrics"], series=out["series"], extra=out["extra"], diverged_at=out["diverged_at"]

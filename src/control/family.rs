@@ -67,7 +67,7 @@ impl ControllerKind {
     fn default_alpha(self) -> f64 {
         match self {
             ControllerKind::Passive | ControllerKind::Smc => 0.0,
-            _ => 0.5,
+            _ => 0.3,
         }
     }
 }

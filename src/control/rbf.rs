@@ -41,9 +41,9 @@ impl RbfParams {
     /// Defaults around the switching gain `k0` and boundary layer `phi` of the surface.
     pub fn around(k0: f64, phi: f64) -> Self {
         RbfParams {
-            eta: 0.3,
+            eta: 0.1,
             momentum: 0.05,
-            leakage: 0.5,
+            leakage: 1.0,
             k_min: 0.0,
             k_max: 10.0 * k0.max(1e-6),
             s_scale: phi,

@@ -65,15 +65,18 @@ pub struct SlidingParams {
 }
 
 impl Default for SlidingParams {
+    /// Tuned on ISO class B at 60 km/h for body acceleration with deflection and tire load kept
+    /// at their passive level (docs/controller.md, "Tuning"); `damper_cancel = 1` is the paper's
+    /// full equivalent control.
     fn default() -> Self {
         SlidingParams {
             alpha: 0.0,
-            lambda: 10.0,
-            epsilon: 10.0,
+            lambda: 6.0,
+            epsilon: 2.0,
             gain: [0.5, 0.5],
             boundary: [0.05, 0.05],
             memory_s: 1.0,
-            reference_hz: [1.0, 0.8],
+            reference_hz: [1.8, 0.96],
             reference_damping: 0.7,
             damper_cancel: 0.0,
             split: ForceSplit::Decoupled,

@@ -1,8 +1,9 @@
 """Shared fixtures for the pytest suite."""
 
-import halfcar_gym as hg
 import numpy as np
 import pytest
+
+import halfcar_gym as hg
 
 
 @pytest.fixture(scope="session")

@@ -3,9 +3,10 @@ episodes of different lengths (here through reset_mask offsets), then checking o
 flags step by step."""
 
 import gymnasium as gym
-import halfcar_gym as hg
 import numpy as np
 from gymnasium.vector import AutoresetMode
+
+import halfcar_gym as hg
 
 ENV_ID = "halfcar_gym/HalfCar-v0"
 

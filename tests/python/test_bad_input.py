@@ -2,9 +2,10 @@
 
 import math
 
-import halfcar_gym as hg
 import numpy as np
 import pytest
+
+import halfcar_gym as hg
 
 
 @pytest.mark.parametrize(

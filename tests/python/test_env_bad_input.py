@@ -1,9 +1,10 @@
 """Bad actions and bad keyword arguments: ValueError naming the car or the field; state untouched."""
 
 import gymnasium as gym
-import halfcar_gym as hg
 import numpy as np
 import pytest
+
+import halfcar_gym as hg
 
 ENV_ID = "halfcar_gym/HalfCar-v0"
 

@@ -1,11 +1,12 @@
 """Gymnasium's own checker on the single env, registration, and make/make_vec."""
 
 import gymnasium as gym
-import halfcar_gym as hg
 import numpy as np
 import pytest
 from gymnasium.utils.env_checker import check_env
 from gymnasium.vector import AutoresetMode
+
+import halfcar_gym as hg
 from halfcar_gym.envs import HalfCarEnv, HalfCarVectorEnv, RoadSampler
 
 ENV_ID = "halfcar_gym/HalfCar-v0"

@@ -4,6 +4,7 @@ import math
 
 import numpy as np
 import pytest
+
 from halfcar_gym import fractional
 from halfcar_gym.fractional import gl, oustaloup
 

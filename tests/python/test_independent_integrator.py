@@ -1,10 +1,11 @@
 """The plant against scipy's adaptive integrator on the equations written out here."""
 
-import halfcar_gym as hg
 import numpy as np
 import pytest
 from conftest import smooth_profile
 from scipy.integrate import solve_ivp
+
+import halfcar_gym as hg
 
 DT = 1e-3
 DURATION = 3.0

@@ -1,8 +1,9 @@
 """Roads and faults as seen from Python."""
 
-import halfcar_gym as hg
 import numpy as np
 import pytest
+
+import halfcar_gym as hg
 
 
 def test_rear_is_front_delayed_by_wheelbase_over_speed():

@@ -1,16 +1,18 @@
 """The SB3 adapter and training smoke tests (PPO on the vector env, SAC on the single env)."""
 
 import gymnasium as gym
-import halfcar_gym as hg
 import numpy as np
 import pytest
 
+import halfcar_gym as hg
+
 sb3 = pytest.importorskip("stable_baselines3")
 
-from halfcar_gym.sb3 import to_sb3  # noqa: E402
 from stable_baselines3 import PPO, SAC  # noqa: E402
 from stable_baselines3.common.env_checker import check_env as sb3_check_env  # noqa: E402
 from stable_baselines3.common.vec_env import VecMonitor, VecNormalize  # noqa: E402
+
+from halfcar_gym.sb3 import to_sb3  # noqa: E402
 
 ENV_ID = "halfcar_gym/HalfCar-v0"
 

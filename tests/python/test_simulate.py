@@ -1,9 +1,10 @@
 """simulate(): its result contract, analytic statics, determinism, sanity figures."""
 
-import halfcar_gym as hg
 import numpy as np
 import pytest
 from scipy.optimize import brentq
+
+import halfcar_gym as hg
 
 SERIES_KEYS = {"t", *hg.INDICATORS, "force_front", "force_rear", "command_front", "command_rear",
                "road_front", "road_rear", "state"}  # fmt: skip

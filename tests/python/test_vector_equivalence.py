@@ -1,9 +1,10 @@
 """Car i of make_vec(num_envs=N).reset(seed=s) follows make().reset(seed=s+i) step for step."""
 
 import gymnasium as gym
-import halfcar_gym as hg
 import numpy as np
 import pytest
+
+import halfcar_gym as hg
 from halfcar_gym.envs import HalfCarEnv
 
 ENV_ID = "halfcar_gym/HalfCar-v0"
