@@ -11,8 +11,8 @@
 //! * `Δb_j = η g σ w_j h_j ‖x − c_j‖²/b_j³`
 //!
 //! each plus momentum `μ (θ(t−1) − θ(t−2))` (a coefficient of its own, not η), and a leakage
-//! `−η ρ (θ − θ0)` that pulls every parameter back to its start when `S` is small (without it
-//! `g ≥ 0` only ever raises `K`).
+//! `−η ρ (w − w0)` that pulls the weights back to their start when `S` is small (without it `g ≥ 0`
+//! only ever raises `K`).
 use crate::error::{non_negative, positive, Error, Result};
 
 /// Number of hidden nodes.
@@ -143,13 +143,9 @@ impl RbfGain {
             next.w[j] += g * h[j] - p.eta * p.leakage * (now.w[j] - self.initial.w[j])
                 + p.momentum * (now.w[j] - prev.w[j]);
             for k in 0..2 {
-                next.c[j][k] += g * now.w[j] * h[j] * dx[k] / b2
-                    - p.eta * p.leakage * (now.c[j][k] - self.initial.c[j][k])
-                    + p.momentum * (now.c[j][k] - prev.c[j][k]);
+                next.c[j][k] += g * now.w[j] * h[j] * dx[k] / b2 + p.momentum * (now.c[j][k] - prev.c[j][k]);
             }
-            next.b[j] += g * now.w[j] * h[j] * d2 / (b2 * now.b[j])
-                - p.eta * p.leakage * (now.b[j] - self.initial.b[j])
-                + p.momentum * (now.b[j] - prev.b[j]);
+            next.b[j] += g * now.w[j] * h[j] * d2 / (b2 * now.b[j]) + p.momentum * (now.b[j] - prev.b[j]);
             next.b[j] = next.b[j].max(0.05);
         }
         let finite = next.w.iter().chain(&next.b).chain(next.c.iter().flatten()).all(|v| v.is_finite());
