@@ -28,8 +28,14 @@ def main() -> None:
     args = parser.parse_args()
     print(f"class B, 60 km/h, {args.duration:g} s, control every {args.control_period * 1e3:g} ms, "
           f"{args.seeds} seeds: mean ± 95 % CI half-width")  # fmt: skip
-    print("| case | controller | " + " | ".join(hg.INDICATORS) + " | peak force (N) |")
-    print("|---|---|" + "---|" * (len(hg.INDICATORS) + 1))
+    print(
+        "| case | controller | "
+        + " | ".join(hg.INDICATORS)
+        + " | body_acc vs passive, paired | peak force (N) |"
+    )
+    print("|---|---|" + "---|" * (len(hg.INDICATORS) + 2))
+    passive = [hg.simulate("passive", duration=args.duration, seed=s, record=False).metrics["body_acc"]
+               for s in range(args.seeds)]  # fmt: skip
     for case, fault_kind, names in CASES:
         fault = hg.Fault.gain(0.5, 0.5) if fault_kind else None
         for name in names:
@@ -42,6 +48,9 @@ def main() -> None:
                 v = np.array([r.metrics[key] for r in runs])
                 half = 1.96 * v.std(ddof=1) / np.sqrt(len(v)) if len(v) > 1 else 0.0
                 cells.append(f"{v.mean():.4g} ± {half:.2g}")
+            change = 100 * (np.array([r.metrics["body_acc"] for r in runs]) / passive - 1)
+            half = 1.96 * change.std(ddof=1) / np.sqrt(len(change)) if len(change) > 1 else 0.0
+            cells.append(f"{change.mean():+.1f} % ± {half:.1f}")
             peak = max(r.extra["peak_force_front"] for r in runs)
             print(f"| {case} | {name} | " + " | ".join(cells) + f" | {peak:.0f} |")
 
