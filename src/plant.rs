@@ -63,6 +63,14 @@ pub fn passive_force(p: &Params, d: [f64; 2], dd: [f64; 2]) -> [f64; 2] {
     ]
 }
 
+/// Corner forces `[F1, F2]` (N) that produce body heave force `heave` (N) and pitch moment
+/// `moment` (N·m): `G⁻¹ [heave, moment]` with `G = [1 1; −a b]`.
+#[inline]
+pub fn corner_forces(p: &Params, heave: f64, moment: f64) -> [f64; 2] {
+    let l = p.a + p.b;
+    [(p.b * heave - moment) / l, (p.a * heave + moment) / l]
+}
+
 /// Dynamic tire load (tire force beyond the static load, compression positive), N:
 /// `kt (zg − zu) + ct (żg − żu)` per axle.
 #[inline]

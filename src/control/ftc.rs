@@ -140,7 +140,6 @@ impl EffectivenessEstimator {
 pub fn delivered_force(car: &Car) -> [f64; 2] {
     let (p, out) = (car.params(), &car.last().outputs);
     let passive = plant::passive_force(p, out.deflection, out.deflection_rate);
-    let (heave, moment) = (p.body_mass * out.body_acc, p.pitch_inertia * out.pitch_acc);
-    let l = p.a + p.b;
-    [(p.b * heave - moment) / l - passive[0], (p.a * heave + moment) / l - passive[1]]
+    let f = plant::corner_forces(p, p.body_mass * out.body_acc, p.pitch_inertia * out.pitch_acc);
+    [f[0] - passive[0], f[1] - passive[1]]
 }

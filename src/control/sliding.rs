@@ -211,8 +211,8 @@ impl SlidingModeLaw {
         let l = p.a + p.b;
         match self.params.split {
             ForceSplit::Decoupled => {
-                let (heave, moment) = (p.body_mass * accel[0], p.pitch_inertia * accel[1]);
-                [(p.b * heave - moment) / l - passive[0], (p.a * heave + moment) / l - passive[1]]
+                let f = plant::corner_forces(p, p.body_mass * accel[0], p.pitch_inertia * accel[1]);
+                [f[0] - passive[0], f[1] - passive[1]]
             }
             ForceSplit::HeaveOnly => {
                 let total = p.body_mass * accel[0] - passive[0] - passive[1];
