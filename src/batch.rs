@@ -7,9 +7,11 @@ use std::sync::Arc;
 
 use rayon::prelude::*;
 
+use crate::control::ControllerConfig;
 use crate::env::{EnvCar, EnvConfig, StepResult, INFO_DIM};
 use crate::error::{Error, Result};
 use crate::fault::Fault;
+use crate::policy::{self, ReferencePolicy};
 use crate::road::RoadSpec;
 
 /// Below this many cars a step runs on the calling thread.
@@ -208,6 +210,52 @@ impl Batch {
                 {
                     let res = one(car, a, o, inf);
                     (*r, *te, *tr) = (res.reward, res.terminated, res.truncated);
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// One reference controller of `config` per car, for [`Batch::reference_actions`].
+    pub fn reference_policy(&self, config: &ControllerConfig) -> Result<ReferencePolicy> {
+        ReferencePolicy::new(config, self.cars[0].config(), self.cars.len())
+    }
+
+    /// The actions (N×2, row-major, written into `out`) that `policy`'s controllers choose for
+    /// the coming control period, one controller per car against its own car (see
+    /// [`crate::policy`]). Call once per step, before [`Batch::step`]; controllers are reset
+    /// when their car starts a new episode. Deterministic whatever the thread count.
+    pub fn reference_actions(&self, policy: &mut ReferencePolicy, out: &mut [f32]) -> Result<()> {
+        let n = self.cars.len();
+        check_len("reference policy cars", policy.len(), n)?;
+        check_len("actions buffer", out.len(), 2 * n)?;
+        if policy.mode() != self.cars[0].config().action_mode {
+            return Err(Error::invalid(
+                "reference policy",
+                format!("{:?}", policy.mode()),
+                "the action mode of the batch it was built for",
+            ));
+        }
+        let (controllers, slots) = policy.parts();
+        match &self.pool {
+            Some(pool) if n >= PARALLEL_THRESHOLD => pool.install(|| {
+                self.cars
+                    .par_iter()
+                    .zip(controllers.par_iter_mut())
+                    .zip(slots.par_iter_mut())
+                    .zip(out.par_chunks_exact_mut(2))
+                    .with_min_len(MIN_CARS_PER_TASK)
+                    .for_each(|(((car, c), s), o)| policy::act(car, c.as_mut(), s, o))
+            }),
+            _ => {
+                for (((car, c), s), o) in self
+                    .cars
+                    .iter()
+                    .zip(controllers.iter_mut())
+                    .zip(slots.iter_mut())
+                    .zip(out.chunks_exact_mut(2))
+                {
+                    policy::act(car, c.as_mut(), s, o);
                 }
             }
         }

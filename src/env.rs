@@ -4,8 +4,11 @@
 //!
 //! # Action (2 values in [-1, 1], clipped)
 //! - force mode: commanded forces `a · force_limit` (N), front and rear;
-//! - gain mode: switching gains `k = (a + 1)/2 · k_max` of the sliding-mode law
-//!   ([`crate::control::smc`]), heave (m/s²) and pitch (rad/s²), run every control period.
+//! - gain mode: switching gains `k = (a + 1)/2 · k_max` of the fractional-order sliding-mode law
+//!   ([`SlidingModeLaw`], tuned by [`EnvConfig::gain_law`], FOSMC defaults: α = 0.3), heave
+//!   (m/s^(2+α)) and pitch (rad/s^(2+α)), run every control period. The defaults `k_max =
+//!   (10, 5)` make `k = k_max` with the surface saturated command about the force limit per
+//!   corner (`m/2 · 10 = 3 kN`, `I/(a+b) · 5 ≈ 3.5 kN`).
 //!
 //! # Observation (f32, each entry divided by its scale, non-finite → 0, clipped to ±[`OBS_CLIP`])
 //! | index | quantity | unit | scale |
@@ -18,9 +21,14 @@
 //! | 8 | body heave acceleration | m/s² | 2 |
 //! | 9 | pitch acceleration | rad/s² | 1 |
 //! | 10, 11 | last applied action (clipped) | – | 1 |
-//! | gain mode: +4 | `s1, s2, ṡ1, ṡ2` | m/s, rad/s, m/s², rad/s² | 0.1, 0.1, 2, 2 |
+//! | gain mode: +4 | `S_heave, S_pitch, Ṡ_heave, Ṡ_pitch` of the law's last command (see below) | m/s^(1+α), rad/s^(1+α), m/s^(2+α), rad/s^(2+α) | 0.05, 0.05, 2, 2 |
 //! | `preview = K`: +K | road height `j·spacing` ahead of the front wheel minus the height under it, j = 1..K | m | 0.05 |
 //! | `observe_fault`: +2 | actuator effectiveness front, rear | – | 1 |
+//!
+//! In gain mode the sliding variables are those the law computed at the start of the control
+//! period that just ran (zeros after a reset), with `Ṡ` by finite difference over the period:
+//! exactly what the RBF gain scheduler of `rbf_fosmc` learns from before choosing its gains, so a
+//! learned gain scheduler and the RBF one see the same information.
 //!
 //! # Reward
 //! `r = −Σ wᵢ cᵢ`, each `cᵢ` the mean over the period's plant steps of a normalised square, each
@@ -35,8 +43,8 @@
 use std::sync::Arc;
 
 use crate::car::{derive_seed, Car, ROAD_STREAM};
-use crate::control::smc::{Smc, SmcParams};
-use crate::control::GainScheduledLaw;
+use crate::control::sliding::{SlidingModeLaw, SlidingParams};
+use crate::control::{ControllerConfig, ControllerKind};
 use crate::error::{non_negative, positive, Error, Result};
 use crate::fault::Fault;
 use crate::metrics::indicators;
@@ -174,10 +182,11 @@ pub struct EnvConfig {
     pub observe_fault: bool,
     /// Whether going beyond the travel limit ends the episode.
     pub terminate_on_travel: bool,
-    /// Largest switching gains `[heave (m/s²), pitch (rad/s²)]` of gain mode.
+    /// Largest switching gains `[heave (m/s^(2+α)), pitch (rad/s^(2+α))]` of gain mode.
     pub k_max: [f64; 2],
-    /// Tuning of the gain-mode sliding-mode law.
-    pub smc: SmcParams,
+    /// Tuning of the gain-mode sliding-mode law (its `gain` field is unused: the action sets
+    /// the gains); default that of `fosmc`.
+    pub gain_law: SlidingParams,
 }
 
 impl Default for EnvConfig {
@@ -202,7 +211,7 @@ impl Default for EnvConfig {
             observe_fault: false,
             terminate_on_travel: true,
             k_max: [10.0, 5.0],
-            smc: SmcParams::default(),
+            gain_law: ControllerConfig::defaults(ControllerKind::Fosmc).sliding,
         }
     }
 }
@@ -229,7 +238,12 @@ impl EnvConfig {
         positive("preview_spacing", self.preview_spacing_m)?;
         positive("k_max[0]", self.k_max[0])?;
         positive("k_max[1]", self.k_max[1])?;
-        self.smc.validate()
+        self.gain_law.validate()
+    }
+
+    /// Control period, s.
+    pub fn control_period(&self) -> f64 {
+        self.dt * self.control_steps as f64
     }
 
     fn reward_values(&self) -> [f64; 6] {
@@ -361,7 +375,7 @@ pub struct EnvCar {
     fault: Fault,
     car: Car,
     preview: Option<Preview>,
-    law: Box<dyn GainScheduledLaw>,
+    law: SlidingModeLaw,
     last_action: [f64; 2],
     steps: u32,
     needs_reset: bool,
@@ -369,6 +383,7 @@ pub struct EnvCar {
     travel: bool,
     seed: u64,
     unseeded_resets: u64,
+    episodes: u64,
 }
 
 impl std::fmt::Debug for EnvCar {
@@ -390,7 +405,7 @@ impl EnvCar {
         let fault = cfg.fault;
         let car = Car::new(cfg.params.clone(), &road, fault, cfg.dt, seed)?;
         let preview = (cfg.preview > 0).then(|| Preview::new(&cfg, &road, seed));
-        let law: Box<dyn GainScheduledLaw> = Box::new(Smc::new(cfg.smc));
+        let law = SlidingModeLaw::new(cfg.gain_law, cfg.control_period())?;
         let mut env = EnvCar {
             cfg,
             road,
@@ -405,6 +420,7 @@ impl EnvCar {
             travel: false,
             seed,
             unseeded_resets: 0,
+            episodes: 0,
         };
         env.reset(Some(seed));
         Ok(env)
@@ -449,6 +465,7 @@ impl EnvCar {
             p.reset(episode_seed);
         }
         self.law.reset();
+        self.episodes = self.episodes.wrapping_add(1);
         self.last_action = [0.0; 2];
         self.steps = 0;
         self.needs_reset = false;
@@ -459,6 +476,12 @@ impl EnvCar {
     /// Whether the episode has ended (the next [`EnvCar::step_autoreset`] resets).
     pub fn needs_reset(&self) -> bool {
         self.needs_reset
+    }
+
+    /// Number of resets so far (explicit or automatic): changes exactly when a new episode
+    /// starts, so per-car state kept outside (a reference controller) knows when to reset.
+    pub fn episode(&self) -> u64 {
+        self.episodes
     }
 
     /// Control periods since the reset.
@@ -500,12 +523,11 @@ impl EnvCar {
         let p = &cfg.params;
         let a = action.map(|v| if v.is_finite() { v.clamp(-1.0, 1.0) } else { 0.0 });
         self.last_action = a;
-        let period = cfg.dt * cfg.control_steps as f64;
         let command = match cfg.action_mode {
             ActionMode::Force => [a[0] * p.force_limit, a[1] * p.force_limit],
             ActionMode::Gain => {
                 let gains = [0.5 * (a[0] + 1.0) * cfg.k_max[0], 0.5 * (a[1] + 1.0) * cfg.k_max[1]];
-                let u = self.law.force(&self.car, gains, period);
+                let u = self.law.demand(&self.car, gains);
                 u.map(|v| if v.is_finite() { v } else { 0.0 })
             }
         };
@@ -574,8 +596,8 @@ impl EnvCar {
         out[..12].copy_from_slice(&base);
         let mut at = 12;
         if cfg.action_mode == ActionMode::Gain {
-            let s = self.law.sliding(&self.car);
-            let scales = [0.1, 0.1, 2.0, 2.0];
+            let s = self.law.last_sliding();
+            let scales = [0.05, 0.05, 2.0, 2.0];
             for i in 0..4 {
                 out[at + i] = scaled(s[i], scales[i]);
             }

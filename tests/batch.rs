@@ -3,6 +3,7 @@
 use std::sync::Arc;
 
 use halfcar::batch::{Batch, StepBuffers};
+use halfcar::control::{ControllerConfig, ControllerKind};
 use halfcar::env::{ActionMode, EnvCar, EnvConfig, INFO_DIM, INFO_TRAVEL};
 use halfcar::road::RoadSpec;
 
@@ -188,4 +189,76 @@ fn passive_reward_is_of_order_one_on_class_b() {
     }
     let mean = total / 500.0;
     assert!((-3.0..-0.1).contains(&mean), "mean passive reward {mean}");
+}
+
+/// Reference actions of `name` driving a batch of `n` cars on `threads` threads, `steps` steps
+/// (through episode ends), recorded with the resulting observations.
+fn reference_run(
+    mode: ActionMode,
+    name: &str,
+    n: usize,
+    threads: usize,
+    steps: usize,
+) -> (Vec<f32>, Vec<f32>) {
+    let cfg = EnvConfig { road: RoadSpec::iso8608("D", 20.0).unwrap(), ..config(mode) };
+    let d = cfg.obs_dim();
+    let mut batch = Batch::new(cfg, n, threads, 7).unwrap();
+    let controller = ControllerConfig::defaults(ControllerKind::parse(name).unwrap());
+    let mut policy = batch.reference_policy(&controller).unwrap();
+    let mut out = Out::new(n, d);
+    batch.reset(Some(7), None, &mut out.obs, &mut out.info).unwrap();
+    let (mut actions, mut obs) = (Vec::new(), Vec::new());
+    let mut a32 = vec![0.0f32; 2 * n];
+    for _ in 0..steps {
+        batch.reference_actions(&mut policy, &mut a32).unwrap();
+        // Asking again in the same period does not advance the controllers.
+        let mut again = vec![0.0f32; 2 * n];
+        batch.reference_actions(&mut policy, &mut again).unwrap();
+        assert_eq!(a32, again);
+        assert!(a32.iter().all(|a| (-1.0..=1.0).contains(a)));
+        let a64: Vec<f64> = a32.iter().map(|&a| f64::from(a)).collect();
+        batch.step(&a64, out.buffers()).unwrap();
+        actions.extend_from_slice(&a32);
+        obs.extend_from_slice(&out.obs);
+    }
+    (actions, obs)
+}
+
+#[test]
+fn reference_actions_are_deterministic_across_sizes_and_thread_counts() {
+    for (mode, name) in
+        [(ActionMode::Force, "rbf_fosmc_ftc"), (ActionMode::Force, "smc"), (ActionMode::Gain, "rbf_fosmc")]
+    {
+        let steps = 60; // past the 25-step truncation twice
+        let (one, one_obs) = reference_run(mode, name, 40, 1, steps);
+        assert!(one.iter().any(|a| a.abs() > 1e-3), "{name}: the controller acts");
+        for threads in [2usize, 4] {
+            let (many, many_obs) = reference_run(mode, name, 40, threads, steps);
+            assert_eq!(one, many, "{mode:?} {name}: {threads} threads");
+            assert_eq!(one_obs, many_obs, "{mode:?} {name}: {threads} threads");
+        }
+        // Car i does not depend on the batch size: the first 5 cars of a batch of 5.
+        let (small, _) = reference_run(mode, name, 5, 1, steps);
+        for k in 0..steps {
+            assert_eq!(&small[k * 10..(k + 1) * 10], &one[k * 80..k * 80 + 10], "{name} step {k}");
+        }
+    }
+}
+
+#[test]
+fn reference_policy_refuses_mismatched_batches_and_gain_mode_misfits() {
+    let batch = Batch::new(config(ActionMode::Gain), 3, 1, 0).unwrap();
+    for name in ["passive", "rbf_fosmc_ftc"] {
+        let c = ControllerConfig::defaults(ControllerKind::parse(name).unwrap());
+        assert!(batch.reference_policy(&c).unwrap_err().to_string().contains("gain mode"), "{name}");
+    }
+    let mut other_law = ControllerConfig::defaults(ControllerKind::RbfFosmc);
+    other_law.sliding.lambda *= 2.0;
+    assert!(batch.reference_policy(&other_law).unwrap_err().to_string().contains("gain_law_params"));
+    let force = Batch::new(config(ActionMode::Force), 4, 1, 0).unwrap();
+    let mut policy = force.reference_policy(&ControllerConfig::defaults(ControllerKind::Smc)).unwrap();
+    let mut out = vec![0.0f32; 6];
+    assert!(batch.reference_actions(&mut policy, &mut out).is_err(), "4 controllers for 3 cars");
+    let mut out = vec![0.0f32; 7];
+    assert!(force.reference_actions(&mut policy, &mut out).is_err(), "wrong buffer length");
 }

@@ -2,15 +2,19 @@
 
 The numerics live in the Rust extension ``halfcar_gym._core``; this package adds the Python
 front: :func:`simulate`, roads, faults, the reference controllers, and the Gymnasium
-environment ``halfcar_gym/HalfCar-v0`` (registered on import).
+environment ``halfcar_gym/HalfCar-v0`` (registered on import) and its reference policies
+(:mod:`halfcar_gym.policies`).
 """
 
-from . import _registration  # noqa: F401  (registers halfcar_gym/HalfCar-v0)
+from . import _registration, scenarios  # noqa: F401  (_registration registers halfcar_gym/HalfCar-v0)
 from ._core import (
     CONTROLLER_NAMES,
+    FAULT_KIND_NAMES,
     INDICATORS,
     STATE_NAMES,
+    DomainRandomisation,
     Fault,
+    FaultSampler,
     Road,
     RoadProfile,
     controller_defaults,
@@ -19,13 +23,19 @@ from ._core import (
     modes,
     wk_gain,
 )
+from .policies import RbfGainScheduler, ReferencePolicy
 from .simulation import SimulationResult, simulate
 
 __all__ = [
     "CONTROLLER_NAMES",
+    "FAULT_KIND_NAMES",
     "INDICATORS",
     "STATE_NAMES",
+    "DomainRandomisation",
     "Fault",
+    "FaultSampler",
+    "RbfGainScheduler",
+    "ReferencePolicy",
     "Road",
     "RoadProfile",
     "SimulationResult",
@@ -33,6 +43,7 @@ __all__ = [
     "default_params",
     "linearize",
     "modes",
+    "scenarios",
     "simulate",
     "wk_gain",
 ]

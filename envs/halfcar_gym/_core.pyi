@@ -8,6 +8,7 @@ import numpy.typing as npt
 
 INDICATORS: list[str]
 STATE_NAMES: list[str]
+CONTROLLER_NAMES: list[str]
 
 class Road:
     """A generated road input; build with the static methods."""
@@ -89,6 +90,14 @@ class Fault:
         onset: float = 0.0,
     ) -> Fault: ...
     @staticmethod
+    def drift(
+        front: bool = True,
+        rear: bool = True,
+        rate_per_s: float = 0.05,
+        floor: float = 0.5,
+        onset: float = 0.0,
+    ) -> Fault: ...
+    @staticmethod
     def split(front: Fault, rear: Fault) -> Fault: ...
     @property
     def front(self) -> dict[str, Any]: ...
@@ -112,7 +121,69 @@ def simulate(
     control_period: float | None = None,
     record: bool = True,
     initial_state: Sequence[float] | None = None,
+    controller_params: Mapping[str, float | str] | None = None,
 ) -> dict[str, Any]: ...
+def controller_defaults(name: str) -> dict[str, float | str]: ...
+
+class VecCore:
+    """N cars of one environment stepped together in Rust (the engine of the Gymnasium envs)."""
+
+    def __init__(
+        self,
+        num_envs: int,
+        *,
+        action_mode: Literal["force", "gain"] | str = "force",
+        road: Road | RoadProfile | None = None,
+        fault: Fault | None = None,
+        params: Mapping[str, float | str] | None = None,
+        control_period: float = 0.01,
+        dt: float = 1e-3,
+        max_episode_steps: int = 1000,
+        reward_weights: Mapping[str, float] | None = None,
+        num_threads: int = 0,
+        preview: int = 0,
+        preview_spacing: float = 0.5,
+        observe_fault: bool = False,
+        terminate_on_travel: bool = True,
+        k_max: tuple[float, float] | None = None,
+        gain_law_params: Mapping[str, float | str] | None = None,
+        seed: int = 0,
+    ) -> None: ...
+    @property
+    def num_envs(self) -> int: ...
+    @property
+    def obs_dim(self) -> int: ...
+    @property
+    def obs_names(self) -> list[str]: ...
+    @property
+    def threads(self) -> int: ...
+    @property
+    def action_mode(self) -> Literal["force", "gain"]: ...
+    @property
+    def k_max(self) -> tuple[float, float]: ...
+    @property
+    def control_period(self) -> float: ...
+    @staticmethod
+    def info_layout() -> list[tuple[str, int, int]]: ...
+    @staticmethod
+    def indicator_names() -> list[str]: ...
+    def set_road(self, index: int, road: Road | RoadProfile) -> None: ...
+    def set_fault(self, index: int, fault: Fault) -> None: ...
+    def reset(
+        self, seed: int | None = None, mask: npt.NDArray[np.bool_] | None = None
+    ) -> tuple[npt.NDArray[np.float32], npt.NDArray[np.float64]]: ...
+    def step(
+        self, actions: npt.NDArray[np.float64]
+    ) -> tuple[
+        npt.NDArray[np.float32],
+        npt.NDArray[np.float64],
+        npt.NDArray[np.bool_],
+        npt.NDArray[np.bool_],
+        npt.NDArray[np.float64],
+    ]: ...
+    def attach_reference(self, name: str, params: Mapping[str, float | str] | None = None) -> int: ...
+    def reference_actions(self, id: int) -> npt.NDArray[np.float32]: ...
+    def release_reference(self, id: int) -> None: ...
 
 # fractional
 def gl(

@@ -5,7 +5,7 @@ use pyo3::types::PyDict;
 
 use super::to_py;
 use crate::control::rbf::RbfParams;
-use crate::control::sliding::ForceSplit;
+use crate::control::sliding::{ForceSplit, SlidingParams};
 use crate::control::{ControllerConfig, ControllerKind};
 use crate::error::Error;
 
@@ -64,19 +64,61 @@ fn slot<'a>(c: &'a mut ControllerConfig, key: &str) -> Option<&'a mut f64> {
     })
 }
 
-/// The configuration of controller `name` with the overrides in `overrides`; validated.
-pub(crate) fn config_from(name: &str, overrides: Option<&Bound<'_, PyDict>>) -> PyResult<ControllerConfig> {
-    let mut config = ControllerConfig::defaults(ControllerKind::parse(name).map_err(to_py)?);
+/// Which keys of `controller_params` a caller may set.
+#[derive(Clone, Copy, PartialEq, Eq)]
+enum Keys {
+    /// Every key.
+    All,
+    /// Only the sliding-law keys (and `split`): the env's `gain_law_params`.
+    Sliding,
+    /// Only the RBF and FTC keys: a gain-mode reference, whose law is the env's.
+    NotSliding,
+}
+
+fn is_rbf(key: &str) -> bool {
+    key.starts_with("rbf_") || key == "k_min" || key == "k_max"
+}
+
+/// A key of the sliding law proper (not its switching gains, not the RBF or FTC).
+fn is_sliding(key: &str) -> bool {
+    !(is_rbf(key) || key.starts_with("ftc_") || is_gain(key))
+}
+
+fn is_gain(key: &str) -> bool {
+    key == "gain_heave" || key == "gain_pitch"
+}
+
+/// `config` with the overrides in `overrides` (a dict named `what` in messages); validated.
+fn apply(
+    mut config: ControllerConfig,
+    overrides: Option<&Bound<'_, PyDict>>,
+    what: &str,
+    keys: Keys,
+) -> PyResult<ControllerConfig> {
     let mut entries: Vec<(String, Bound<'_, PyAny>)> = Vec::new();
     if let Some(d) = overrides {
         for (k, v) in d.iter() {
             let key: String =
-                k.extract().map_err(|_| PyTypeError::new_err("controller_params keys must be str"))?;
+                k.extract().map_err(|_| PyTypeError::new_err(format!("{what} keys must be str")))?;
+            let refused = match keys {
+                Keys::All => None,
+                Keys::Sliding => (!is_sliding(&key)).then_some(
+                    "only sliding-law keys (not gain_*: the action sets the gains; not rbf_*/k_*/ftc_*)",
+                ),
+                Keys::NotSliding => is_sliding(&key).then_some(
+                    "only gain_*, rbf_*, k_min, k_max and ftc_* keys in gain mode (the sliding law is \
+                     the env's: tune it with the env's gain_law_params)",
+                ),
+            };
+            if let Some(allowed) = refused {
+                if slot(&mut config, &key).is_some() || key == "split" {
+                    return Err(to_py(Error::invalid(what, key.as_str(), allowed)));
+                }
+            }
             entries.push((key, v));
         }
     }
     // Sliding-law fields first: the RBF defaults are derived from its gain and boundary layer.
-    let is_rbf = |k: &str| k.starts_with("rbf_") || k == "k_min" || k == "k_max";
     for pass in [false, true] {
         if pass {
             config.rbf = RbfParams::around(config.sliding.gain[0], config.sliding.boundary[0]);
@@ -89,18 +131,39 @@ pub(crate) fn config_from(name: &str, overrides: Option<&Bound<'_, PyDict>>) -> 
             }
             let v: f64 = value
                 .extract()
-                .map_err(|_| PyTypeError::new_err(format!("controller_params[{key:?}] must be a number")))?;
+                .map_err(|_| PyTypeError::new_err(format!("{what}[{key:?}] must be a number")))?;
             *slot(&mut config, key).ok_or_else(|| {
-                to_py(Error::invalid(
-                    "controller_params",
-                    key.as_str(),
-                    format!("one of split, {}", KEYS.join(", ")),
-                ))
+                to_py(Error::invalid(what, key.as_str(), format!("one of split, {}", KEYS.join(", "))))
             })? = v;
         }
     }
     config.validate().map_err(to_py)?;
     Ok(config)
+}
+
+/// The configuration of controller `name` with the overrides in `overrides`; validated.
+pub(crate) fn config_from(name: &str, overrides: Option<&Bound<'_, PyDict>>) -> PyResult<ControllerConfig> {
+    let config = ControllerConfig::defaults(ControllerKind::parse(name).map_err(to_py)?);
+    apply(config, overrides, "controller_params", Keys::All)
+}
+
+/// The env's gain-mode law: the `fosmc` sliding law with the sliding-law overrides in
+/// `overrides` (the keys of `controller_params`; gain, RBF and FTC keys are refused); validated.
+pub(crate) fn gain_law_from(overrides: Option<&Bound<'_, PyDict>>) -> PyResult<SlidingParams> {
+    let config = ControllerConfig::defaults(ControllerKind::Fosmc);
+    Ok(apply(config, overrides, "gain_law_params", Keys::Sliding)?.sliding)
+}
+
+/// A reference controller `name` for an env in gain mode: its sliding law is the env's
+/// (`law`), only the gain, RBF and FTC keys may be overridden; validated.
+pub(crate) fn gain_mode_config_from(
+    name: &str,
+    law: SlidingParams,
+    overrides: Option<&Bound<'_, PyDict>>,
+) -> PyResult<ControllerConfig> {
+    let mut config = ControllerConfig::defaults(ControllerKind::parse(name).map_err(to_py)?);
+    config.sliding = SlidingParams { gain: config.sliding.gain, ..law };
+    apply(config, overrides, "params", Keys::NotSliding)
 }
 
 /// The default `controller_params` of controller `name`, as a dict.

@@ -7,6 +7,7 @@ use pyo3::exceptions::{PyTypeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
+use super::controller::{config_from, gain_law_from, gain_mode_config_from};
 use super::fault::Fault;
 use super::params::params_from;
 use super::simulate::{control_steps, AnyRoad};
@@ -15,6 +16,7 @@ use crate::batch::{Batch, StepBuffers};
 use crate::env::{self, ActionMode, EnvConfig, RewardWeights, INFO_DIM};
 use crate::error::{positive, Error};
 use crate::metrics::INDICATORS;
+use crate::policy::ReferencePolicy;
 
 /// The flat info layout: `(key, start, stop)` column ranges of the info array.
 const INFO_LAYOUT: [(&str, usize, usize); 8] = [
@@ -51,6 +53,9 @@ pub(crate) struct VecCore {
     truncated: Vec<bool>,
     info: Vec<f64>,
     obs_names: Vec<String>,
+    /// Attached reference policies (`None` once released), indexed by id.
+    references: Vec<Option<ReferencePolicy>>,
+    reference_out: Vec<f32>,
 }
 
 fn weights_from(d: Option<&Bound<'_, PyDict>>) -> PyResult<RewardWeights> {
@@ -99,7 +104,7 @@ impl VecCore {
     #[pyo3(signature = (num_envs, *, action_mode="force", road=None, fault=None, params=None,
         control_period=0.01, dt=1e-3, max_episode_steps=1000, reward_weights=None, num_threads=0,
         preview=0, preview_spacing=0.5, observe_fault=false, terminate_on_travel=true, k_max=None,
-        seed=0))]
+        gain_law_params=None, seed=0))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         num_envs: i64,
@@ -117,6 +122,7 @@ impl VecCore {
         observe_fault: bool,
         terminate_on_travel: bool,
         k_max: Option<(f64, f64)>,
+        gain_law_params: Option<&Bound<'_, PyDict>>,
         seed: u64,
     ) -> PyResult<Self> {
         if !(1..=1 << 24).contains(&num_envs) {
@@ -155,7 +161,7 @@ impl VecCore {
             observe_fault,
             terminate_on_travel,
             k_max: k_max.map_or(defaults.k_max, |(a, b)| [a, b]),
-            smc: defaults.smc,
+            gain_law: gain_law_from(gain_law_params)?,
         };
         let n = num_envs as usize;
         let obs_names = cfg.obs_names();
@@ -170,6 +176,8 @@ impl VecCore {
             truncated: vec![false; n],
             info: vec![0.0; n * INFO_DIM],
             obs_names,
+            references: Vec::new(),
+            reference_out: vec![0.0; 2 * n],
         })
     }
 
@@ -265,6 +273,71 @@ impl VecCore {
             PyArray1::from_slice(py, &self.truncated),
             self.info_array(py)?,
         ))
+    }
+
+    /// The action mode, `"force"` or `"gain"`.
+    #[getter]
+    fn action_mode(&self) -> &'static str {
+        match self.batch.cars()[0].config().action_mode {
+            ActionMode::Force => "force",
+            ActionMode::Gain => "gain",
+        }
+    }
+
+    /// Largest switching gains `(heave, pitch)` of gain mode.
+    #[getter]
+    fn k_max(&self) -> (f64, f64) {
+        let k = self.batch.cars()[0].config().k_max;
+        (k[0], k[1])
+    }
+
+    /// Control period, s.
+    #[getter]
+    fn control_period(&self) -> f64 {
+        self.batch.cars()[0].config().control_period()
+    }
+
+    /// Attach one reference controller `name` (of `CONTROLLER_NAMES`, tuned by `params` with the
+    /// keys of `controller_defaults`) per car; returns its id for `reference_actions`. In gain
+    /// mode the controller's sliding law is the env's (`gain_law_params`), `params` may only set
+    /// gain_*, rbf_*, k_min, k_max and ftc_* keys, and the name must be smc, fosmc or rbf_fosmc.
+    #[pyo3(signature = (name, params=None))]
+    fn attach_reference(&mut self, name: &str, params: Option<&Bound<'_, PyDict>>) -> PyResult<usize> {
+        let env = self.batch.cars()[0].config();
+        let config = match env.action_mode {
+            ActionMode::Force => config_from(name, params)?,
+            ActionMode::Gain => gain_mode_config_from(name, env.gain_law, params)?,
+        };
+        let policy = self.batch.reference_policy(&config).map_err(to_py)?;
+        self.references.push(Some(policy));
+        Ok(self.references.len() - 1)
+    }
+
+    /// The actions (float32, shape (N, 2)) that reference `id` chooses for the coming control
+    /// period, each car's controller against its own car. Call once per step, before `step`
+    /// (asking again before stepping returns the same actions); a controller is reset when its
+    /// car starts a new episode; a car whose episode ended gets zeros (its action is ignored).
+    fn reference_actions<'py>(&mut self, py: Python<'py>, id: usize) -> PyResult<Bound<'py, PyArray2<f32>>> {
+        let n = self.n();
+        let VecCore { batch, references, reference_out, .. } = self;
+        let policy = references.get_mut(id).and_then(Option::as_mut).ok_or_else(|| {
+            PyValueError::new_err(format!("reference id {id} is not attached (attach_reference returns ids)"))
+        })?;
+        py.detach(|| batch.reference_actions(policy, reference_out)).map_err(to_py)?;
+        let view = ArrayView2::from_shape((n, 2), &self.reference_out)
+            .map_err(|e| PyValueError::new_err(e.to_string()))?;
+        Ok(view.to_pyarray(py))
+    }
+
+    /// Free the controllers of reference `id` (its id is not reused).
+    fn release_reference(&mut self, id: usize) -> PyResult<()> {
+        match self.references.get_mut(id) {
+            Some(slot @ Some(_)) => {
+                *slot = None;
+                Ok(())
+            }
+            _ => Err(PyValueError::new_err(format!("reference id {id} is not attached"))),
+        }
     }
 
     fn __repr__(&self) -> String {

@@ -29,6 +29,7 @@ DEFAULTS: dict[str, Any] = {
     "observe_fault": False,
     "terminate_on_travel": True,
     "k_max": None,
+    "gain_law_params": None,
     "dt": 1e-3,
 }
 
@@ -118,6 +119,11 @@ def check_kwargs(kwargs: Mapping[str, Any]) -> dict[str, Any]:
         raise ValueError(
             f"reward_weights = {cfg['reward_weights']!r}: expected a dict of term name to weight"
         )
+    if cfg["gain_law_params"] is not None and not isinstance(cfg["gain_law_params"], Mapping):
+        raise ValueError(
+            f"gain_law_params = {cfg['gain_law_params']!r}: expected a dict of sliding-law parameter "
+            "name to value (keys of halfcar_gym.controller_defaults('fosmc'))"
+        )
     cfg["control_period"] = _float("control_period", cfg["control_period"])
     cfg["dt"] = _float("dt", cfg["dt"])
     cfg["preview_spacing"] = _float("preview_spacing", cfg["preview_spacing"])
@@ -128,7 +134,9 @@ def check_kwargs(kwargs: Mapping[str, Any]) -> dict[str, Any]:
     if cfg["k_max"] is not None:
         k = tuple(cfg["k_max"])
         if len(k) != 2:
-            raise ValueError(f"k_max = {cfg['k_max']!r}: expected two numbers (heave m/s², pitch rad/s²)")
+            raise ValueError(
+                f"k_max = {cfg['k_max']!r}: expected two numbers (heave m/s^(2+α), pitch rad/s^(2+α))"
+            )
         cfg["k_max"] = (_float("k_max[0]", k[0]), _float("k_max[1]", k[1]))
     for name in ("observe_fault", "terminate_on_travel"):
         if not isinstance(cfg[name], (bool, np.bool_)):
@@ -161,6 +169,7 @@ class Engine:
             observe_fault=bool(cfg["observe_fault"]),
             terminate_on_travel=bool(cfg["terminate_on_travel"]),
             k_max=cfg["k_max"],
+            gain_law_params=None if cfg["gain_law_params"] is None else dict(cfg["gain_law_params"]),
         )
         self.obs_dim = self.core.obs_dim
         self.obs_names = self.core.obs_names

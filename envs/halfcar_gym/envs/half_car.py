@@ -32,7 +32,7 @@ class HalfCarEnv(gym.Env[np.ndarray, np.ndarray]):
     | `action_mode` | Meaning |
     |---|---|
     | `"force"` (default) | commanded forces `a · force_limit` N (default ±3 kN) per actuator |
-    | `"gain"` | switching gains `k = (a + 1)/2 · k_max` of a sliding-mode law run inside Rust every period: heave surface (m/s², default k_max 10) and pitch surface (rad/s², default 5) |
+    | `"gain"` | switching gains `k = (a + 1)/2 · k_max` of the fractional-order sliding-mode law (FOSMC, α = 0.3 by default, tuned by `gain_law_params`) run inside Rust every period: heave surface (m/s^(2+α), default k_max 10) and pitch surface (rad/s^(2+α), default 5); at `k_max` a saturated surface commands about the force limit per corner |
 
     ## Observation Space
 
@@ -49,9 +49,13 @@ class HalfCarEnv(gym.Env[np.ndarray, np.ndarray]):
     | 8 | body heave acceleration | m/s² | 2 |
     | 9 | pitch acceleration | rad/s² | 1 |
     | 10, 11 | last applied action (clipped) | – | 1 |
-    | gain mode: next 4 | sliding variables s_heave, s_pitch, ṡ_heave, ṡ_pitch | m/s, rad/s, m/s², rad/s² | 0.1, 0.1, 2, 2 |
+    | gain mode: next 4 | sliding variables S_heave, S_pitch, Ṡ_heave, Ṡ_pitch of the law's last command (*) | m/s^(1+α), rad/s^(1+α), m/s^(2+α), rad/s^(2+α) | 0.05, 0.05, 2, 2 |
     | `preview=K`: next K | road height j·`preview_spacing` ahead of the front wheel minus the height under it (j = 1..K) | m | 0.05 |
     | `observe_fault=True`: last 2 | actuator effectiveness front, rear (1 healthy, 0 dead) | – | 1 |
+
+    (*) In gain mode S and Ṡ are those the law computed at the start of the control period that
+    just ran (zeros after a reset; Ṡ by finite difference over the period): what the RBF gain
+    scheduler of ``rbf_fosmc`` learns from (see ``halfcar_gym.policies.RbfGainScheduler``).
 
     ## Rewards
 
@@ -104,7 +108,8 @@ class HalfCarEnv(gym.Env[np.ndarray, np.ndarray]):
     | `preview_spacing` | float | 0.5 | m between preview points |
     | `observe_fault` | bool | False | add the actuator effectiveness to the observation |
     | `terminate_on_travel` | bool | True | end the episode at the bump stop |
-    | `k_max` | (float, float) | (10, 5) | largest gains in gain mode |
+    | `k_max` | (float, float) | (10, 5) | largest gains in gain mode (m/s^(2+α), rad/s^(2+α)) |
+    | `gain_law_params` | dict | `fosmc` defaults | gain mode's sliding law: keys of `halfcar_gym.controller_defaults("fosmc")` except `gain_*`, `rbf_*`, `k_min`, `k_max`, `ftc_*` |
     | `num_threads` | int | all cores | vector env only (ignored here) |
     | `render_mode` | str | None | `"rgb_array"` |
 

@@ -1,0 +1,146 @@
+//! Reference controllers of the family ([`crate::control`]) driving the cars of a
+//! [`crate::batch::Batch`] the way a learned agent does: one controller per car, reading the
+//! car's privileged state, answering with the env action for the coming control period.
+//!
+//! * Force mode: `a = u / force_limit`, clipped to [-1, 1] (the env's saturation), `u` the
+//!   controller's commanded forces (N). Any member of the family.
+//! * Gain mode: `a = 2 K / k_max − 1`, clipped to [-1, 1], `K` the switching gains the controller
+//!   used for its command; the env's own sliding law then turns them into forces. The controller's
+//!   law must be the env's ([`crate::env::EnvConfig::gain_law`]), so only `smc` (if the env law
+//!   has α = 0), `fosmc` (constant gains) and `rbf_fosmc` (the RBF gain scheduler) qualify.
+//!
+//! A controller is reset whenever its car starts a new episode (explicit reset or autoreset,
+//! seen through [`EnvCar::episode`]). Asking twice in the same control period returns the same
+//! action without advancing the controller; a car whose episode ended (the next step resets it
+//! and ignores its action) gets zeros.
+use crate::control::{Controller, ControllerConfig, ControllerKind, CONTROLLER_NAMES};
+use crate::env::{ActionMode, EnvCar, EnvConfig};
+use crate::error::{Error, Result};
+
+/// Where one car's controller is in its car's episode.
+#[derive(Debug, Clone, Copy, Default)]
+pub(crate) struct Slot {
+    /// Whether the controller has commanded at least once since it was built.
+    started: bool,
+    /// `(episode, steps)` of the car at the last command.
+    at: (u64, u32),
+    /// The action of the last command.
+    action: [f32; 2],
+}
+
+/// One reference controller per car of a batch; see the module docs.
+pub struct ReferencePolicy {
+    config: ControllerConfig,
+    mode: ActionMode,
+    controllers: Vec<Box<dyn Controller>>,
+    slots: Vec<Slot>,
+}
+
+impl std::fmt::Debug for ReferencePolicy {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("ReferencePolicy")
+            .field("config", &self.config)
+            .field("mode", &self.mode)
+            .field("cars", &self.controllers.len())
+            .finish()
+    }
+}
+
+impl ReferencePolicy {
+    /// `cars` controllers of `config` for an environment `env` (called every control period).
+    /// In gain mode `config` must use the env's sliding law (switching gains aside) and be one
+    /// of `smc`, `fosmc`, `rbf_fosmc`.
+    pub fn new(config: &ControllerConfig, env: &EnvConfig, cars: usize) -> Result<Self> {
+        config.validate()?;
+        let name = CONTROLLER_NAMES[config.kind as usize];
+        if env.action_mode == ActionMode::Gain {
+            if matches!(config.kind, ControllerKind::Passive | ControllerKind::RbfFosmcFtc) {
+                return Err(Error::invalid(
+                    "controller",
+                    name,
+                    "smc, fosmc or rbf_fosmc in gain mode (the action is a pair of switching \
+                     gains; use action_mode=\"force\" for passive and rbf_fosmc_ftc)",
+                ));
+            }
+            let law = env.gain_law;
+            let mine = crate::control::sliding::SlidingParams { gain: law.gain, ..config.sliding };
+            if mine != law {
+                return Err(Error::invalid(
+                    "controller",
+                    name,
+                    "the env's sliding law in gain mode (tune the env's gain_law_params instead)",
+                ));
+            }
+        }
+        let period = env.control_period();
+        let controllers = (0..cars).map(|_| config.build(period)).collect::<Result<Vec<_>>>()?;
+        Ok(ReferencePolicy {
+            config: *config,
+            mode: env.action_mode,
+            controllers,
+            slots: vec![Slot::default(); cars],
+        })
+    }
+
+    /// The controllers' configuration.
+    pub fn config(&self) -> &ControllerConfig {
+        &self.config
+    }
+
+    /// The action mode the actions are expressed in.
+    pub fn mode(&self) -> ActionMode {
+        self.mode
+    }
+
+    /// Number of cars.
+    pub fn len(&self) -> usize {
+        self.controllers.len()
+    }
+
+    /// Whether there are no cars.
+    pub fn is_empty(&self) -> bool {
+        self.controllers.is_empty()
+    }
+
+    /// The controllers and their slots, for the batch to hand out per car.
+    pub(crate) fn parts(&mut self) -> (&mut [Box<dyn Controller>], &mut [Slot]) {
+        (&mut self.controllers, &mut self.slots)
+    }
+}
+
+/// The action of `car`'s controller `ctrl` for the coming control period, into `out` (2 values).
+#[inline]
+pub(crate) fn act(car: &EnvCar, ctrl: &mut dyn Controller, slot: &mut Slot, out: &mut [f32]) {
+    if car.needs_reset() {
+        out.copy_from_slice(&[0.0; 2]);
+        return;
+    }
+    let at = (car.episode(), car.steps());
+    if slot.started && slot.at == at {
+        out.copy_from_slice(&slot.action);
+        return;
+    }
+    if !slot.started || slot.at.0 != at.0 {
+        ctrl.reset();
+    }
+    let cfg = car.config();
+    let forces = ctrl.command(car.car());
+    let action = match cfg.action_mode {
+        ActionMode::Force => forces.map(|u| to_action(u / cfg.params.force_limit)),
+        ActionMode::Gain => {
+            let k = ctrl.gains();
+            [to_action(2.0 * k[0] / cfg.k_max[0] - 1.0), to_action(2.0 * k[1] / cfg.k_max[1] - 1.0)]
+        }
+    };
+    *slot = Slot { started: true, at, action };
+    out.copy_from_slice(&action);
+}
+
+#[inline]
+fn to_action(v: f64) -> f32 {
+    if v.is_finite() {
+        v.clamp(-1.0, 1.0) as f32
+    } else {
+        0.0
+    }
+}
