@@ -20,6 +20,7 @@ pub mod linear;
 pub mod metrics;
 pub mod params;
 pub mod plant;
+pub mod policy;
 pub mod road;
 pub mod sim;
 
