@@ -10,6 +10,12 @@ use crate::road::{iso_class_roughness, RoadSpec, RoadState};
 
 const DEFAULT_SPEED: f64 = 60.0 / 3.6;
 
+/// What `__reduce__` returns: a constructor and its arguments.
+type Reduced<'py, Args> = (Bound<'py, PyAny>, Args);
+
+/// `RoadProfile`'s pickled state: front heights, dt, rear heights, speed.
+type ProfileState = (Vec<f64>, f64, Option<Vec<f64>>, f64);
+
 /// `(front, rear)` road heights as numpy arrays.
 type HeightPair<'py> = (Bound<'py, PyArray1<f64>>, Bound<'py, PyArray1<f64>>);
 
@@ -89,6 +95,57 @@ impl Road {
 
     fn __repr__(&self) -> String {
         format!("Road({:?})", self.spec)
+    }
+    /// Pickle support: `(Road._restore, (kind, values, two_sided))`.
+    fn __reduce__<'py>(&self, py: Python<'py>) -> PyResult<Reduced<'py, (&'static str, Vec<f64>, bool)>> {
+        let state = match &self.spec {
+            RoadSpec::Flat { speed_mps } => ("flat", vec![*speed_mps], false),
+            RoadSpec::Iso8608 { roughness, speed_mps, n0, n00, two_sided } => {
+                ("iso8608", vec![*roughness, *speed_mps, *n0, *n00], *two_sided)
+            }
+            RoadSpec::Literal { roughness, f0_hz, speed_mps } => {
+                ("literal", vec![*roughness, *f0_hz, *speed_mps], false)
+            }
+            RoadSpec::Bump { height_m, length_m, start_s, speed_mps } => {
+                ("bump", vec![*height_m, *length_m, *start_s, *speed_mps], false)
+            }
+            RoadSpec::Profile { .. } => {
+                return Err(pyo3::exceptions::PyTypeError::new_err("a Road never holds a profile"))
+            }
+        };
+        Ok((py.get_type::<Road>().getattr("_restore")?, state))
+    }
+
+    /// Rebuild a road from `__reduce__`'s state (validated again).
+    #[staticmethod]
+    fn _restore(kind: &str, v: Vec<f64>, two_sided: bool) -> PyResult<Road> {
+        let need = |n: usize| -> PyResult<()> {
+            if v.len() == n {
+                Ok(())
+            } else {
+                Err(to_py(Error::range("values", v.len() as f64, format!("{n} numbers for {kind}"))))
+            }
+        };
+        let spec = match kind {
+            "flat" => {
+                need(1)?;
+                RoadSpec::Flat { speed_mps: v[0] }
+            }
+            "iso8608" => {
+                need(4)?;
+                RoadSpec::Iso8608 { roughness: v[0], speed_mps: v[1], n0: v[2], n00: v[3], two_sided }
+            }
+            "literal" => {
+                need(3)?;
+                RoadSpec::Literal { roughness: v[0], f0_hz: v[1], speed_mps: v[2] }
+            }
+            "bump" => {
+                need(4)?;
+                RoadSpec::Bump { height_m: v[0], length_m: v[1], start_s: v[2], speed_mps: v[3] }
+            }
+            other => return Err(to_py(Error::invalid("kind", other, "flat, iso8608, literal or bump"))),
+        };
+        checked(spec)
     }
 }
 
@@ -209,6 +266,21 @@ impl RoadProfile {
         wheelbase: f64,
     ) -> PyResult<HeightPair<'py>> {
         sample_road(py, &self.spec, duration, dt, 0, wheelbase)
+    }
+
+    /// Pickle support: `(RoadProfile._restore, (front, dt, rear, speed_mps))`.
+    fn __reduce__<'py>(&self, py: Python<'py>) -> PyResult<Reduced<'py, ProfileState>> {
+        let RoadSpec::Profile { front, rear, dt, speed_mps } = &self.spec else {
+            return Err(pyo3::exceptions::PyTypeError::new_err("a RoadProfile always holds a profile"));
+        };
+        let state = (front.to_vec(), *dt, rear.as_ref().map(|r| r.to_vec()), *speed_mps);
+        Ok((py.get_type::<RoadProfile>().getattr("_restore")?, state))
+    }
+
+    /// Rebuild a profile from `__reduce__`'s state (validated again).
+    #[staticmethod]
+    fn _restore(front: Vec<f64>, dt: f64, rear: Option<Vec<f64>>, speed_mps: f64) -> PyResult<Self> {
+        RoadProfile::new(front, dt, rear, speed_mps)
     }
 
     fn __repr__(&self) -> String {

@@ -83,3 +83,21 @@ def test_fault_description():
     assert f.rear["kind"] == "bias" and f.rear["bias_n"] == 50.0
     assert f.effectiveness(1.0) == (1.0, 1.0)
     assert f.effectiveness(2.5) == (0.3, 1.0)
+
+
+def test_roads_pickle_and_copy():
+    import copy
+    import pickle
+
+    roads = [
+        hg.Road.iso8608("D", 20.0, two_sided=True),
+        hg.Road.literal(),
+        hg.Road.bump(0.05, 2.0, 1.0, 10.0),
+        hg.Road.pothole(),
+        hg.Road.flat(12.0),
+        hg.RoadProfile(np.linspace(0, 0.01, 50), 0.01, rear=np.zeros(50), speed_mps=8.0),
+    ]
+    for road in roads:
+        for clone in (pickle.loads(pickle.dumps(road)), copy.deepcopy(road)):
+            assert repr(clone) == repr(road)
+            np.testing.assert_array_equal(clone.sample(1.0)[0], road.sample(1.0)[0])
