@@ -11,7 +11,9 @@ use crate::control::ControllerConfig;
 use crate::env::{EnvCar, EnvConfig, StepResult, INFO_DIM};
 use crate::error::{Error, Result};
 use crate::fault::Fault;
+use crate::fault_sampler::FaultSamplerConfig;
 use crate::policy::{self, ReferencePolicy};
+use crate::randomisation::DomainRandomisation;
 use crate::road::RoadSpec;
 
 /// Below this many cars a step runs on the calling thread.
@@ -120,6 +122,33 @@ impl Batch {
     /// Car `i` has faults `fault` from its next reset on.
     pub fn set_fault(&mut self, i: usize, fault: Fault) -> Result<()> {
         self.car_mut(i)?.set_fault(fault)
+    }
+
+    /// Every car draws its faults from `sampler` at each of its resets from now on (`None`:
+    /// back to fixed faults). Each car draws from its own stream (its episode seed), so the
+    /// faults of car `i` do not depend on N or the thread count. Episodes under way are kept.
+    pub fn set_fault_sampler(&mut self, sampler: Option<FaultSamplerConfig>) -> Result<()> {
+        if let Some(s) = &sampler {
+            s.validate()?;
+        }
+        let shared = sampler.map(Arc::new);
+        for car in &mut self.cars {
+            car.set_fault_sampler(shared.clone())?;
+        }
+        Ok(())
+    }
+
+    /// Every car draws its parameters and road from `randomisation` at each of its resets from
+    /// now on (`None`: off). Same per-car streams as [`Batch::set_fault_sampler`].
+    pub fn set_randomisation(&mut self, randomisation: Option<DomainRandomisation>) -> Result<()> {
+        if let Some(r) = &randomisation {
+            r.validate()?;
+        }
+        let shared = randomisation.map(Arc::new);
+        for car in &mut self.cars {
+            car.set_randomisation(shared.clone())?;
+        }
+        Ok(())
     }
 
     /// `Ok` when `actions` (N×2, row-major) are all finite; else an error naming the car.

@@ -18,6 +18,10 @@ pub fn derive_seed(seed: u64, stream: u64) -> u64 {
 
 /// Stream number of the road.
 pub const ROAD_STREAM: u64 = 1;
+/// Stream number of the per-episode random fault draws.
+pub const FAULT_STREAM: u64 = 2;
+/// Stream number of the per-episode domain-randomisation draws.
+pub const RANDOMISATION_STREAM: u64 = 3;
 
 /// What happened in the last plant step.
 #[derive(Debug, Clone, Copy, Default, PartialEq)]

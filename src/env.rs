@@ -42,14 +42,19 @@
 //! 1 m from the road); truncated after `max_episode_steps` control periods.
 use std::sync::Arc;
 
-use crate::car::{derive_seed, Car, ROAD_STREAM};
+use rand::SeedableRng;
+use rand_pcg::Pcg64;
+
+use crate::car::{derive_seed, Car, RANDOMISATION_STREAM, ROAD_STREAM};
 use crate::control::sliding::{SlidingModeLaw, SlidingParams};
 use crate::control::{ControllerConfig, ControllerKind};
 use crate::error::{non_negative, positive, Error, Result};
 use crate::fault::Fault;
+use crate::fault_sampler::{fault_rng, kind_code, FaultSamplerConfig};
 use crate::metrics::indicators;
 use crate::params::Params;
 use crate::plant::{self, STATE_DIM, WHEEL_FRONT, WHEEL_REAR};
+use crate::randomisation::DomainRandomisation;
 use crate::road::{RoadSpec, RoadState};
 
 /// Observations are clipped to `±OBS_CLIP` after scaling.
@@ -62,7 +67,7 @@ pub const MAX_PREVIEW: usize = 64;
 pub const RESET_STREAM: u64 = 0x5245_5345_5400;
 
 /// Number of info values per car, laid out as the `INFO_*` offsets say.
-pub const INFO_DIM: usize = 23;
+pub const INFO_DIM: usize = 35;
 /// Info offset of the six indicators (SI units, order of [`crate::metrics::INDICATORS`]).
 pub const INFO_INDICATORS: usize = 0;
 /// Info offset of the actuator effectiveness `[front, rear]`.
@@ -79,6 +84,15 @@ pub const INFO_TIME: usize = 20;
 pub const INFO_DIVERGED: usize = 21;
 /// Info offset of the travel-limit flag (0 or 1).
 pub const INFO_TRAVEL: usize = 22;
+/// Info offset of the fault kind codes `[front, rear]` ([`crate::fault_sampler::kind_code`]).
+pub const INFO_FAULT_KIND: usize = 23;
+/// Info offset of the fault onset times `[front, rear]`, s (0 when healthy).
+pub const INFO_FAULT_ONSET: usize = 25;
+/// Info offset of the fault-started flags `[front, rear]` (1 once a fault's onset has passed).
+pub const INFO_FAULT_ACTIVE: usize = 27;
+/// Info offset of the RMS of the six indicators since the reset (the episode summary on the
+/// last step; SI units, order of [`crate::metrics::INDICATORS`]).
+pub const INFO_EPISODE_RMS: usize = 29;
 
 /// How actions are read.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -384,6 +398,10 @@ pub struct EnvCar {
     seed: u64,
     unseeded_resets: u64,
     episodes: u64,
+    fault_sampler: Option<Arc<FaultSamplerConfig>>,
+    randomisation: Option<Arc<DomainRandomisation>>,
+    /// The car runs on drawn parameters or road (to restore at the next reset once off).
+    randomised: bool,
 }
 
 impl std::fmt::Debug for EnvCar {
@@ -421,6 +439,9 @@ impl EnvCar {
             seed,
             unseeded_resets: 0,
             episodes: 0,
+            fault_sampler: None,
+            randomisation: None,
+            randomised: false,
         };
         env.reset(Some(seed));
         Ok(env)
@@ -434,6 +455,7 @@ impl EnvCar {
             self.preview = Some(Preview::new(&self.cfg, &road, self.seed));
         }
         self.road = road;
+        self.randomised = false;
         self.needs_reset = true;
         Ok(())
     }
@@ -444,6 +466,63 @@ impl EnvCar {
         self.fault = fault;
         self.needs_reset = true;
         Ok(())
+    }
+
+    /// Draw the faults from `sampler` at every reset from now on (`None`: keep the fixed
+    /// faults of [`EnvCar::set_fault`]); the episode under way is not changed.
+    pub fn set_fault_sampler(&mut self, sampler: Option<Arc<FaultSamplerConfig>>) -> Result<()> {
+        if let Some(s) = &sampler {
+            s.validate()?;
+        }
+        self.fault_sampler = sampler;
+        Ok(())
+    }
+
+    /// Draw the parameters and road from `randomisation` at every reset from now on (`None`:
+    /// back to the environment's parameters and the car's road at the next reset); the episode
+    /// under way is not changed.
+    pub fn set_randomisation(&mut self, randomisation: Option<Arc<DomainRandomisation>>) -> Result<()> {
+        if let Some(r) = &randomisation {
+            r.validate()?;
+        }
+        self.randomisation = randomisation;
+        Ok(())
+    }
+
+    /// The fault sampler, if any.
+    pub fn fault_sampler(&self) -> Option<&FaultSamplerConfig> {
+        self.fault_sampler.as_deref()
+    }
+
+    /// A new car (and preview) with `params` on `road`.
+    fn rebuild(&mut self, params: Params, road: &RoadSpec) -> Result<()> {
+        self.car = Car::new(params, road, self.fault, self.cfg.dt, self.seed)?;
+        if self.cfg.preview > 0 {
+            self.preview = Some(Preview::new(&self.cfg, road, self.seed));
+        }
+        Ok(())
+    }
+
+    /// The per-episode draws of episode seed `episode_seed`: parameters and road, then faults.
+    /// Each comes from its own stream of the episode seed, so a car's draws depend only on its
+    /// seed and episode. Settings are validated when set, so the draws cannot fail; if one ever
+    /// did, the car keeps its previous parameters or faults.
+    fn draw_episode(&mut self, episode_seed: u64) {
+        if let Some(dr) = self.randomisation.clone() {
+            let mut rng = Pcg64::seed_from_u64(derive_seed(episode_seed, RANDOMISATION_STREAM));
+            if let Ok((params, road)) = dr.sample(&self.cfg.params, &self.road, &mut rng) {
+                self.randomised = self.rebuild(params, &road).is_ok();
+            }
+        } else if self.randomised {
+            let road = self.road.clone();
+            self.randomised = self.rebuild(self.cfg.params.clone(), &road).is_err();
+        }
+        if let Some(sampler) = &self.fault_sampler {
+            let fault = sampler.sample(&mut fault_rng(episode_seed));
+            if self.car.set_fault(fault).is_ok() {
+                self.fault = fault;
+            }
+        }
     }
 
     /// Start a new episode: with `seed` when given, else with the next seed of the stream of
@@ -460,6 +539,7 @@ impl EnvCar {
                 derive_seed(self.seed, RESET_STREAM.wrapping_add(self.unseeded_resets))
             }
         };
+        self.draw_episode(episode_seed);
         self.car.reset(episode_seed, [0.0; STATE_DIM]);
         if let Some(p) = self.preview.as_mut() {
             p.reset(episode_seed);
@@ -520,20 +600,23 @@ impl EnvCar {
     #[inline]
     pub fn step(&mut self, action: [f64; 2]) -> StepResult {
         let cfg = &*self.cfg;
-        let p = &cfg.params;
+        // The car's own parameters: domain randomisation may change them per episode.
+        let (force_limit, travel_limit, static_load) = {
+            let p = self.car.params();
+            (p.force_limit, p.travel_limit, p.static_tire_load())
+        };
         let a = action.map(|v| if v.is_finite() { v.clamp(-1.0, 1.0) } else { 0.0 });
         self.last_action = a;
         let command = match cfg.action_mode {
-            ActionMode::Force => [a[0] * p.force_limit, a[1] * p.force_limit],
+            ActionMode::Force => [a[0] * force_limit, a[1] * force_limit],
             ActionMode::Gain => {
                 let gains = [0.5 * (a[0] + 1.0) * cfg.k_max[0], 0.5 * (a[1] + 1.0) * cfg.k_max[1]];
                 let u = self.law.demand(&self.car, gains);
                 u.map(|v| if v.is_finite() { v } else { 0.0 })
             }
         };
-        let effort = command.map(|u| (u.clamp(-p.force_limit, p.force_limit) / p.force_limit).powi(2));
+        let effort = command.map(|u| (u.clamp(-force_limit, force_limit) / force_limit).powi(2));
         let effort = effort[0] + effort[1];
-        let static_load = p.static_tire_load();
         let w = &cfg.reward;
         let mut cost = 0.0;
         let mut substeps = 0usize;
@@ -545,8 +628,7 @@ impl EnvCar {
             substeps += 1;
             let o = &rec.outputs;
             let cap = |v: f64| if v.is_finite() { v.min(COST_CAP) } else { COST_CAP };
-            let defl =
-                (o.deflection[0] / p.travel_limit).powi(2) + (o.deflection[1] / p.travel_limit).powi(2);
+            let defl = (o.deflection[0] / travel_limit).powi(2) + (o.deflection[1] / travel_limit).powi(2);
             let tire = (o.tire_load[0] / static_load[0]).powi(2) + (o.tire_load[1] / static_load[1]).powi(2);
             cost += w.body_acc * cap(o.body_acc.powi(2))
                 + w.pitch_acc * cap(o.pitch_acc.powi(2))
@@ -555,7 +637,7 @@ impl EnvCar {
                 + w.effort * effort;
             self.diverged = diverged(self.car.state(), rec.road);
             self.travel = cfg.terminate_on_travel
-                && (o.deflection[0].abs() > p.travel_limit || o.deflection[1].abs() > p.travel_limit);
+                && (o.deflection[0].abs() > travel_limit || o.deflection[1].abs() > travel_limit);
             if self.diverged || self.travel {
                 break;
             }
@@ -578,7 +660,7 @@ impl EnvCar {
         let cfg = &*self.cfg;
         let x = self.car.state();
         let o = &self.car.last().outputs;
-        let tl = cfg.params.travel_limit;
+        let tl = self.car.params().travel_limit;
         let base = [
             scaled(x[plant::HEAVE_RATE], 0.2),
             scaled(x[plant::PITCH_RATE], 0.2),
@@ -633,6 +715,14 @@ impl EnvCar {
         out[INFO_TIME] = self.car.time();
         out[INFO_DIVERGED] = f64::from(u8::from(self.diverged));
         out[INFO_TRAVEL] = f64::from(u8::from(self.travel));
+        let t = self.car.time();
+        for (i, a) in self.car.fault().actuators().iter().enumerate() {
+            out[INFO_FAULT_KIND + i] = f64::from(kind_code(&a.kind));
+            out[INFO_FAULT_ONSET + i] = a.onset_s;
+            out[INFO_FAULT_ACTIVE + i] =
+                f64::from(u8::from(a.kind != crate::fault::FaultKind::None && t >= a.onset_s));
+        }
+        out[INFO_EPISODE_RMS..INFO_EPISODE_RMS + 6].copy_from_slice(&self.car.metrics().episode_rms());
     }
 }
 

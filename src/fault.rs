@@ -32,6 +32,14 @@ pub enum FaultKind {
         /// Effectiveness while the fault acts, in [0, 1].
         effectiveness: f64,
     },
+    /// Slowly drifting gain (wear, a leaking valve): the effectiveness falls linearly from 1 at
+    /// onset, `δ(t) = max(floor, 1 − rate_per_s · (t − onset))`, and stays at `floor`.
+    Drift {
+        /// Loss of effectiveness per second after onset, 1/s (>= 0).
+        rate_per_s: f64,
+        /// Final effectiveness, in [0, 1].
+        floor: f64,
+    },
 }
 
 /// One actuator's fault: a kind and when it starts.
@@ -66,6 +74,10 @@ impl ActuatorFault {
                 in_range(&format!("{axle}.duty"), duty, f64::MIN_POSITIVE, 1.0)?;
                 in_range(&format!("{axle}.effectiveness"), effectiveness, 0.0, 1.0)?;
             }
+            FaultKind::Drift { rate_per_s, floor } => {
+                non_negative(&format!("{axle}.rate_per_s"), rate_per_s)?;
+                in_range(&format!("{axle}.floor"), floor, 0.0, 1.0)?;
+            }
         }
         Ok(())
     }
@@ -98,6 +110,7 @@ impl ActuatorFault {
                 effectiveness
             }
             FaultKind::Stuck | FaultKind::Dead => 0.0,
+            FaultKind::Drift { rate_per_s, floor } => (1.0 - rate_per_s * (t - self.onset_s)).max(floor),
         }
     }
 }
@@ -145,9 +158,10 @@ impl FaultState {
         }
         let out = match fault.kind {
             FaultKind::None => force,
-            FaultKind::Gain { .. } | FaultKind::Dead | FaultKind::Intermittent { .. } => {
-                fault.effectiveness(t) * force
-            }
+            FaultKind::Gain { .. }
+            | FaultKind::Dead
+            | FaultKind::Intermittent { .. }
+            | FaultKind::Drift { .. } => fault.effectiveness(t) * force,
             FaultKind::Bias { force_n } => force + force_n,
             FaultKind::Stuck => *self.frozen.get_or_insert(force),
         };

@@ -14,6 +14,7 @@ pub mod control;
 pub mod env;
 pub mod error;
 pub mod fault;
+pub mod fault_sampler;
 pub mod fractional;
 pub mod iso2631;
 pub mod linear;
@@ -21,6 +22,7 @@ pub mod metrics;
 pub mod params;
 pub mod plant;
 pub mod policy;
+pub mod randomisation;
 pub mod road;
 pub mod sim;
 

@@ -94,6 +94,13 @@ impl Metrics {
         self.beyond_travel
     }
 
+    /// RMS of the six indicators so far (order of [`INDICATORS`]); no allocation.
+    #[inline]
+    pub fn episode_rms(&self) -> [f64; 6] {
+        let n = self.samples.max(1) as f64;
+        self.sum_sq.map(|s| (s / n).sqrt())
+    }
+
     /// The figures so far.
     pub fn summary(&self) -> Summary {
         let n = self.samples.max(1) as f64;

@@ -14,9 +14,10 @@ import gymnasium as gym
 import numpy as np
 from stable_baselines3.common.vec_env.base_vec_env import VecEnv, VecEnvIndices, VecEnvObs, VecEnvStepReturn
 
+from .curriculum import FaultCurriculumCallback
 from .envs.vector import HalfCarVectorEnv
 
-__all__ = ["HalfCarSB3VecEnv", "to_sb3"]
+__all__ = ["FaultCurriculumCallback", "HalfCarSB3VecEnv", "to_sb3"]
 
 
 class HalfCarSB3VecEnv(VecEnv):

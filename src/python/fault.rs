@@ -7,7 +7,7 @@ use crate::fault::{ActuatorFault, Fault as CoreFault, FaultKind};
 
 /// Actuator faults of both actuators (front, rear), each with an onset time (s).
 /// Build with `Fault.gain`, `Fault.bias`, `Fault.stuck`, `Fault.dead`, `Fault.intermittent`,
-/// `Fault.none`; mix axles with `Fault.split(front=..., rear=...)`.
+/// `Fault.drift`, `Fault.none`; mix axles with `Fault.split(front=..., rear=...)`.
 #[pyclass(frozen, eq, module = "halfcar_gym._core")]
 #[derive(Clone, PartialEq)]
 pub(crate) struct Fault {
@@ -43,6 +43,11 @@ fn describe<'py>(py: Python<'py>, a: &ActuatorFault) -> PyResult<Bound<'py, PyDi
             d.set_item("duty", duty)?;
             d.set_item("effectiveness", effectiveness)?;
             "intermittent"
+        }
+        FaultKind::Drift { rate_per_s, floor } => {
+            d.set_item("rate_per_s", rate_per_s)?;
+            d.set_item("floor", floor)?;
+            "drift"
         }
     };
     d.set_item("kind", kind)?;
@@ -103,6 +108,15 @@ impl Fault {
         onset: f64,
     ) -> PyResult<Fault> {
         let kind = FaultKind::Intermittent { period_s: period, duty, effectiveness };
+        build(front.then_some(kind), rear.then_some(kind), onset)
+    }
+
+    /// Slowly drifting gain: the effectiveness falls linearly from 1 at `onset` by `rate_per_s`
+    /// per second, `δ(t) = max(floor, 1 − rate_per_s (t − onset))`, then stays at `floor`.
+    #[staticmethod]
+    #[pyo3(signature = (front=true, rear=true, rate_per_s=0.05, floor=0.5, onset=0.0))]
+    fn drift(front: bool, rear: bool, rate_per_s: f64, floor: f64, onset: f64) -> PyResult<Fault> {
+        let kind = FaultKind::Drift { rate_per_s, floor };
         build(front.then_some(kind), rear.then_some(kind), onset)
     }
 

@@ -5,9 +5,11 @@ use pyo3::prelude::*;
 
 mod controller;
 mod fault;
+mod fault_sampler;
 mod fractional;
 mod linear;
 mod params;
+mod randomisation;
 mod road;
 mod simulate;
 mod vector;
@@ -23,6 +25,9 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<road::Road>()?;
     m.add_class::<road::RoadProfile>()?;
     m.add_class::<fault::Fault>()?;
+    m.add_class::<fault_sampler::FaultSampler>()?;
+    m.add_class::<randomisation::DomainRandomisation>()?;
+    m.add("FAULT_KIND_NAMES", fault_sampler::fault_kind_names())?;
     m.add_class::<vector::VecCore>()?;
     m.add_function(wrap_pyfunction!(params::default_params, m)?)?;
     m.add_function(wrap_pyfunction!(linear::linearize, m)?)?;

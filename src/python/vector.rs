@@ -9,7 +9,9 @@ use pyo3::types::PyDict;
 
 use super::controller::{config_from, gain_law_from, gain_mode_config_from};
 use super::fault::Fault;
+use super::fault_sampler::FaultSampler;
 use super::params::params_from;
+use super::randomisation::DomainRandomisation;
 use super::simulate::{control_steps, AnyRoad};
 use super::to_py;
 use crate::batch::{Batch, StepBuffers};
@@ -19,7 +21,7 @@ use crate::metrics::INDICATORS;
 use crate::policy::ReferencePolicy;
 
 /// The flat info layout: `(key, start, stop)` column ranges of the info array.
-const INFO_LAYOUT: [(&str, usize, usize); 8] = [
+const INFO_LAYOUT: [(&str, usize, usize); 12] = [
     ("indicators", env::INFO_INDICATORS, env::INFO_INDICATORS + 6),
     ("fault_effectiveness", env::INFO_EFFECTIVENESS, env::INFO_EFFECTIVENESS + 2),
     ("state", env::INFO_STATE, env::INFO_STATE + 8),
@@ -28,6 +30,10 @@ const INFO_LAYOUT: [(&str, usize, usize); 8] = [
     ("t", env::INFO_TIME, env::INFO_TIME + 1),
     ("diverged", env::INFO_DIVERGED, env::INFO_DIVERGED + 1),
     ("travel_exceeded", env::INFO_TRAVEL, env::INFO_TRAVEL + 1),
+    ("fault_kind", env::INFO_FAULT_KIND, env::INFO_FAULT_KIND + 2),
+    ("fault_onset", env::INFO_FAULT_ONSET, env::INFO_FAULT_ONSET + 2),
+    ("fault_active", env::INFO_FAULT_ACTIVE, env::INFO_FAULT_ACTIVE + 2),
+    ("episode_rms", env::INFO_EPISODE_RMS, env::INFO_EPISODE_RMS + 6),
 ];
 
 type ResetReturn<'py> = (Bound<'py, PyArray2<f32>>, Bound<'py, PyArray2<f64>>);
@@ -42,7 +48,7 @@ type StepReturn<'py> = (
 
 /// N cars of one environment stepped together in Rust. `reset` and `step` return numpy arrays:
 /// observations N×D (float32), rewards N (float64), terminated and truncated N (bool), and the
-/// info values N×23 (float64, columns per `info_layout`).
+/// info values N×35 (float64, columns per `info_layout`).
 #[pyclass(module = "halfcar_gym._core")]
 pub(crate) struct VecCore {
     batch: Batch,
@@ -227,6 +233,19 @@ impl VecCore {
     fn set_fault(&mut self, index: i64, fault: PyRef<'_, Fault>) -> PyResult<()> {
         let i = self.index(index)?;
         self.batch.set_fault(i, fault.fault).map_err(to_py)
+    }
+
+    /// Every car draws its faults from `sampler` (a `FaultSampler`, copied) at each of its
+    /// resets from now on, from its own stream; `None` returns to fixed faults. Episodes under
+    /// way are not changed.
+    fn set_fault_sampler(&mut self, sampler: Option<PyRef<'_, FaultSampler>>) -> PyResult<()> {
+        self.batch.set_fault_sampler(sampler.map(|s| s.cfg.clone())).map_err(to_py)
+    }
+
+    /// Every car draws its parameters and road from `randomisation` (a `DomainRandomisation`,
+    /// copied) at each of its resets from now on; `None` turns it off.
+    fn set_randomisation(&mut self, randomisation: Option<PyRef<'_, DomainRandomisation>>) -> PyResult<()> {
+        self.batch.set_randomisation(randomisation.map(|r| r.cfg.clone())).map_err(to_py)
     }
 
     /// Reset the cars where `mask` (bool array of N) is true, all when None; car i with

@@ -11,13 +11,14 @@ from typing import Any
 import numpy as np
 
 from .. import _core
-from .._core import Fault, Road, RoadProfile
+from .._core import DomainRandomisation, Fault, FaultSampler, Road, RoadProfile
 
 #: Keyword arguments both environments accept, with their defaults.
 DEFAULTS: dict[str, Any] = {
     "action_mode": "force",
     "road": None,
     "faults": None,
+    "randomisation": None,
     "params": None,
     "control_period": 0.01,
     "max_episode_steps": 1000,
@@ -70,7 +71,7 @@ class RoadSampler:
 
 
 def _is_sampler(obj: Any) -> bool:
-    if isinstance(obj, (Road, RoadProfile, Fault)):
+    if isinstance(obj, (Road, RoadProfile, Fault, FaultSampler)):
         return False  # Road.sample(duration) samples heights, it is not a sampler of roads
     return callable(getattr(obj, "sample", None)) or callable(obj)
 
@@ -111,8 +112,13 @@ def check_kwargs(kwargs: Mapping[str, Any]) -> dict[str, Any]:
     if road is not None and not isinstance(road, (Road, RoadProfile)) and not _is_sampler(road):
         raise ValueError(f"road = {road!r}: expected a Road, a RoadProfile or a sampler with .sample(rng)")
     faults = cfg["faults"]
-    if faults is not None and not isinstance(faults, Fault) and not _is_sampler(faults):
-        raise ValueError(f"faults = {faults!r}: expected a Fault or a sampler with .sample(rng)")
+    if faults is not None and not isinstance(faults, (Fault, FaultSampler)) and not _is_sampler(faults):
+        raise ValueError(
+            f"faults = {faults!r}: expected a Fault, a FaultSampler or a sampler with .sample(rng)"
+        )
+    rand = cfg["randomisation"]
+    if rand is not None and not isinstance(rand, DomainRandomisation):
+        raise ValueError(f"randomisation = {rand!r}: expected None or a halfcar_gym.DomainRandomisation")
     if cfg["params"] is not None and not isinstance(cfg["params"], Mapping):
         raise ValueError(f"params = {cfg['params']!r}: expected a dict of parameter name to value")
     if cfg["reward_weights"] is not None and not isinstance(cfg["reward_weights"], Mapping):
@@ -153,11 +159,12 @@ class Engine:
         road, faults = cfg["road"], cfg["faults"]
         self.road_sampler = road if road is not None and _is_sampler(road) else None
         self.fault_sampler = faults if faults is not None and _is_sampler(faults) else None
+        native = faults if isinstance(faults, FaultSampler) else None
         self.core = _core.VecCore(
             num_envs,
             action_mode=cfg["action_mode"],
             road=None if self.road_sampler is not None else road,
-            fault=None if self.fault_sampler is not None else faults,
+            fault=faults if isinstance(faults, Fault) else None,
             params=None if cfg["params"] is None else dict(cfg["params"]),
             control_period=cfg["control_period"],
             dt=cfg["dt"],
@@ -171,6 +178,11 @@ class Engine:
             k_max=cfg["k_max"],
             gain_law_params=None if cfg["gain_law_params"] is None else dict(cfg["gain_law_params"]),
         )
+        #: The native (Rust) fault sampler and domain randomisation, private copies.
+        self.native_sampler: FaultSampler | None = None
+        self.randomisation: DomainRandomisation | None = None
+        self.set_fault_sampler(native)
+        self.set_randomisation(cfg["randomisation"])
         self.obs_dim = self.core.obs_dim
         self.obs_names = self.core.obs_names
         self.layout = self.core.info_layout()
@@ -178,6 +190,33 @@ class Engine:
         self.car_rngs: list[np.random.Generator] | None = None
         self.last_info: np.ndarray | None = None
         self.seeded = False
+
+    # ---- native samplers (drawn in Rust at each car's reset from its own stream) ---------------
+    def set_fault_sampler(self, sampler: FaultSampler | None) -> None:
+        if sampler is not None and not isinstance(sampler, FaultSampler):
+            raise ValueError(f"sampler = {sampler!r}: expected None or a halfcar_gym.FaultSampler")
+        if sampler is not None:
+            self.fault_sampler = None  # replaces a Python fault sampler
+        self.native_sampler = None if sampler is None else sampler.copy()
+        self.core.set_fault_sampler(self.native_sampler)
+
+    def set_fault_severity(self, severity: float) -> None:
+        if self.native_sampler is None:
+            raise ValueError(
+                "set_fault_severity needs faults=halfcar_gym.FaultSampler(...) (or set_fault_sampler first)"
+            )
+        if isinstance(severity, bool) or not isinstance(severity, numbers.Real):
+            raise ValueError(f"severity = {severity!r}: expected a number in [0, 1]")
+        self.native_sampler.severity = float(severity)  # validates
+        self.core.set_fault_sampler(self.native_sampler)
+
+    def set_randomisation(self, randomisation: DomainRandomisation | None) -> None:
+        if randomisation is not None and not isinstance(randomisation, DomainRandomisation):
+            raise ValueError(
+                f"randomisation = {randomisation!r}: expected None or a halfcar_gym.DomainRandomisation"
+            )
+        self.randomisation = None if randomisation is None else randomisation.copy()
+        self.core.set_randomisation(self.randomisation)
 
     # ---- per-car samplers -------------------------------------------------------------------
     def _resample(self, i: int) -> None:
@@ -217,6 +256,11 @@ class Engine:
             value = options.get(key, options.get("faults") if key == "fault" else None)
             if value is None:
                 continue
+            if key == "fault" and self.native_sampler is not None:
+                raise ValueError(
+                    "options['fault'] cannot be combined with faults=FaultSampler (it draws the faults "
+                    "at every reset): call set_fault_sampler(None) first"
+                )
             per_car = value if isinstance(value, (list, tuple)) else [value] * n
             if len(per_car) != n:
                 raise ValueError(f"options[{key!r}] must be one value or a list of {n}, got {len(per_car)}")
@@ -264,7 +308,9 @@ class Engine:
 
     # ---- info -------------------------------------------------------------------------------
     def info_dict(self, info: np.ndarray, row: int | None = None) -> dict[str, Any]:
-        """Info of every car (``row=None``, arrays with a leading N axis) or of car ``row``."""
+        """Info of every car (``row=None``, arrays with a leading N axis) or of car ``row``.
+
+        ``fault_kind`` codes index ``halfcar_gym.FAULT_KIND_NAMES``."""
         out: dict[str, Any] = {}
         data = info if row is None else info[row]
         for key, start, stop in self.layout:
@@ -274,8 +320,55 @@ class Engine:
                     out[name] = block[..., k].copy() if row is None else float(block[k])
             elif key in ("diverged", "travel_exceeded"):
                 out[key] = block[..., 0] > 0.5 if row is None else bool(block[0] > 0.5)
+            elif key == "fault_kind":
+                out[key] = block.astype(np.int64)
+            elif key == "fault_active":
+                out[key] = block > 0.5
             elif key == "t":
                 out[key] = block[..., 0].copy() if row is None else float(block[0])
             else:
                 out[key] = block.copy()
         return out
+
+
+class SamplerControls:
+    """Curriculum and randomisation controls shared by the single and the vector env (reachable
+    through SB3's ``env_method``/``set_attr``). Changes reach each car at its next reset; the
+    episodes under way are not altered and nothing is rebuilt."""
+
+    _engine: Engine
+
+    def set_fault_severity(self, severity: float) -> None:
+        """Set the severity (in [0, 1]) of the ``FaultSampler`` the faults are drawn from."""
+        self._engine.set_fault_severity(severity)
+
+    def set_fault_sampler(self, sampler: FaultSampler | None) -> None:
+        """Draw the faults from ``sampler`` (copied) from each car's next reset on; ``None``
+        stops drawing (the cars keep their last faults until given others)."""
+        self._engine.set_fault_sampler(sampler)
+
+    def set_randomisation(self, randomisation: DomainRandomisation | None) -> None:
+        """Draw parameters and road from ``randomisation`` (copied) from each car's next reset on."""
+        self._engine.set_randomisation(randomisation)
+
+    @property
+    def fault_severity(self) -> float | None:
+        """Severity of the fault sampler (None without one); settable, e.g. with SB3 ``set_attr``."""
+        s = self._engine.native_sampler
+        return None if s is None else s.severity
+
+    @fault_severity.setter
+    def fault_severity(self, severity: float) -> None:
+        self._engine.set_fault_severity(severity)
+
+    @property
+    def fault_sampler(self) -> FaultSampler | None:
+        """A copy of the fault sampler (None without one): edit it and pass it to ``set_fault_sampler``."""
+        s = self._engine.native_sampler
+        return None if s is None else s.copy()
+
+    @property
+    def randomisation(self) -> DomainRandomisation | None:
+        """A copy of the domain randomisation (None without one)."""
+        r = self._engine.randomisation
+        return None if r is None else r.copy()

@@ -9,12 +9,12 @@ import numpy as np
 from gymnasium import spaces
 
 from . import render as _render
-from ._engine import RENDER_MODES, Engine, check_kwargs
+from ._engine import RENDER_MODES, Engine, SamplerControls, check_kwargs
 
 OBS_CLIP = 10.0
 
 
-class HalfCarEnv(gym.Env[np.ndarray, np.ndarray]):
+class HalfCarEnv(SamplerControls, gym.Env[np.ndarray, np.ndarray]):
     """
     ## Description
 
@@ -84,7 +84,12 @@ class HalfCarEnv(gym.Env[np.ndarray, np.ndarray]):
     ``body_acc`` (m/s²), ``pitch_acc`` (rad/s²), ``defl_front``, ``defl_rear`` (m),
     ``tire_load_front``, ``tire_load_rear`` (N): the six indicators at the end of the step;
     ``fault_effectiveness`` (2,); privileged ``state`` (8,, see ``halfcar_gym.STATE_NAMES``),
-    ``force`` (delivered, N), ``road`` (heights, m), ``t`` (s), ``diverged``, ``travel_exceeded``.
+    ``force`` (delivered, N), ``road`` (heights, m), ``t`` (s), ``diverged``, ``travel_exceeded``;
+    ``fault_kind`` (2, int: index into ``halfcar_gym.FAULT_KIND_NAMES`` = none, gain, bias, stuck,
+    dead, intermittent, drift), ``fault_onset`` (2, s; 0 when healthy), ``fault_active`` (2, bool:
+    a fault whose onset has passed; whether an intermittent fault acts right now shows in
+    ``fault_effectiveness``), ``episode_rms`` (6, the RMS of the six indicators since the reset in
+    ``halfcar_gym.INDICATORS`` order: on the last step of an episode, its summary).
 
     ## Arguments
 
@@ -98,7 +103,8 @@ class HalfCarEnv(gym.Env[np.ndarray, np.ndarray]):
     |---|---|---|---|
     | `action_mode` | str | `"force"` | `"force"` or `"gain"` |
     | `road` | Road, RoadProfile or sampler | ISO 8608 B at 60 km/h | a sampler has `.sample(rng)` (e.g. `RoadSampler`) and is drawn every episode |
-    | `faults` | Fault or sampler | healthy | actuator faults, fixed or drawn every episode |
+    | `faults` | Fault, FaultSampler or sampler | healthy | actuator faults, fixed or drawn every episode; a `halfcar_gym.FaultSampler` draws in Rust from each car's own stream (reproducible whatever N and threads), its severity changeable between episodes (`set_fault_severity`, `fault_severity`, `set_fault_sampler`) |
+    | `randomisation` | DomainRandomisation | None | road class and speed, masses, inertia, stiffnesses, damping and force limit drawn per car and episode in Rust (`set_randomisation`) |
     | `params` | dict | Table 1 | overrides of `halfcar_gym.default_params()` |
     | `control_period` | float | 0.01 | s, a whole multiple of `dt` |
     | `dt` | float | 0.001 | plant (RK4) step, s |
@@ -113,10 +119,12 @@ class HalfCarEnv(gym.Env[np.ndarray, np.ndarray]):
     | `num_threads` | int | all cores | vector env only (ignored here) |
     | `render_mode` | str | None | `"rgb_array"` |
 
-    ``reset(options=...)`` takes ``road`` and ``fault`` (applied from this reset on).
+    ``reset(options=...)`` takes ``road`` and ``fault`` (applied from this reset on; ``fault`` not with
+    a ``FaultSampler``). The draws of episode k of a car seeded s are
+    ``FaultSampler.draw(s, k)`` and ``DomainRandomisation.draw(s, k)`` (k = 0 the seeded reset).
 
     ## Version History
-    * v0: initial version.
+    * v0: initial version (with fault samplers, domain randomisation and the fault/episode info).
     """  # noqa: E501 (tables)
 
     metadata = {"render_modes": RENDER_MODES, "render_fps": 100}

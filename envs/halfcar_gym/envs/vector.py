@@ -12,11 +12,11 @@ from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
 from . import render as _render
-from ._engine import RENDER_MODES, Engine, check_kwargs
+from ._engine import RENDER_MODES, Engine, SamplerControls, check_kwargs
 from .half_car import OBS_CLIP, _default_geometry
 
 
-class HalfCarVectorEnv(VectorEnv):
+class HalfCarVectorEnv(SamplerControls, VectorEnv):
     """N half cars (see :class:`halfcar_gym.envs.HalfCarEnv` for actions, observations, reward
     and episode end) stepped together in Rust.
 
@@ -29,6 +29,12 @@ class HalfCarVectorEnv(VectorEnv):
     cores; 1 = always on the calling thread). ``reset(options=...)`` takes ``road`` and ``fault``
     (one value for all cars or a list of N) and ``reset_mask`` (bool array of N: reset only those
     cars). ``info`` holds the same keys as the single env's, as arrays with a leading N axis.
+
+    With ``faults=halfcar_gym.FaultSampler(...)`` / ``randomisation=DomainRandomisation(...)`` each
+    car draws in Rust, at each of its resets, from its own stream (car i's draws depend only on
+    its seed and episode index). ``set_fault_severity(x)`` (or ``fault_severity = x``, e.g. via
+    SB3 ``set_attr``), ``set_fault_sampler`` and ``set_randomisation`` change the settings for the
+    cars' next episodes without rebuilding anything.
     """
 
     metadata = {"render_modes": RENDER_MODES, "render_fps": 100, "autoreset_mode": AutoresetMode.NEXT_STEP}
