@@ -2,7 +2,7 @@
 //! [`crate::batch::Batch`] the way a learned agent does: one controller per car, reading the
 //! car's privileged state, answering with the env action for the coming control period.
 //!
-//! * Force mode: `a = u / force_limit`, clipped to [-1, 1] (the env's saturation), `u` the
+//! * Force mode: `a = u / force_limit` (the car's own limit), clipped to [-1, 1] (the env's saturation), `u` the
 //!   controller's commanded forces (N). Any member of the family.
 //! * Gain mode: `a = 2 K / k_max − 1`, clipped to [-1, 1], `K` the switching gains the controller
 //!   used for its command; the env's own sliding law then turns them into forces. The controller's
@@ -126,7 +126,8 @@ pub(crate) fn act(car: &EnvCar, ctrl: &mut dyn Controller, slot: &mut Slot, out:
     let cfg = car.config();
     let forces = ctrl.command(car.car());
     let action = match cfg.action_mode {
-        ActionMode::Force => forces.map(|u| to_action(u / cfg.params.force_limit)),
+        // The car's own (possibly randomised) limit, as the env scales actions by it.
+        ActionMode::Force => forces.map(|u| to_action(u / car.car().params().force_limit)),
         ActionMode::Gain => {
             let k = ctrl.gains();
             [to_action(2.0 * k[0] / cfg.k_max[0] - 1.0), to_action(2.0 * k[1] / cfg.k_max[1] - 1.0)]

@@ -55,8 +55,54 @@ fn describe<'py>(py: Python<'py>, a: &ActuatorFault) -> PyResult<Bound<'py, PyDi
     Ok(d)
 }
 
+/// One actuator's fault as plain numbers for pickling: `(kind code, onset, parameters)`.
+type Encoded = (u8, f64, [f64; 3]);
+
+fn encode(a: &ActuatorFault) -> Encoded {
+    let (code, v) = match a.kind {
+        FaultKind::None => (0, [0.0; 3]),
+        FaultKind::Gain { effectiveness } => (1, [effectiveness, 0.0, 0.0]),
+        FaultKind::Bias { force_n } => (2, [force_n, 0.0, 0.0]),
+        FaultKind::Stuck => (3, [0.0; 3]),
+        FaultKind::Dead => (4, [0.0; 3]),
+        FaultKind::Intermittent { period_s, duty, effectiveness } => (5, [period_s, duty, effectiveness]),
+        FaultKind::Drift { rate_per_s, floor } => (6, [rate_per_s, floor, 0.0]),
+    };
+    (code, a.onset_s, v)
+}
+
+fn decode((code, onset_s, v): Encoded) -> PyResult<ActuatorFault> {
+    let kind = match code {
+        0 => FaultKind::None,
+        1 => FaultKind::Gain { effectiveness: v[0] },
+        2 => FaultKind::Bias { force_n: v[0] },
+        3 => FaultKind::Stuck,
+        4 => FaultKind::Dead,
+        5 => FaultKind::Intermittent { period_s: v[0], duty: v[1], effectiveness: v[2] },
+        6 => FaultKind::Drift { rate_per_s: v[0], floor: v[1] },
+        other => {
+            return Err(to_py(crate::error::Error::range("kind code", other as f64, "an integer in [0, 6]")))
+        }
+    };
+    Ok(ActuatorFault { kind, onset_s })
+}
+
 #[pymethods]
 impl Fault {
+    /// Pickle support: `(Fault._restore, (front, rear))` as plain numbers.
+    fn __reduce__<'py>(&self, py: Python<'py>) -> PyResult<(Bound<'py, PyAny>, (Encoded, Encoded))> {
+        let state = (encode(&self.fault.front), encode(&self.fault.rear));
+        Ok((py.get_type::<Fault>().getattr("_restore")?, state))
+    }
+
+    /// Rebuild a fault from `__reduce__`'s state (validated again).
+    #[staticmethod]
+    fn _restore(front: Encoded, rear: Encoded) -> PyResult<Fault> {
+        let fault = CoreFault { front: decode(front)?, rear: decode(rear)? };
+        fault.validate().map_err(to_py)?;
+        Ok(Fault { fault })
+    }
+
     /// Healthy actuators.
     #[staticmethod]
     fn none() -> Fault {

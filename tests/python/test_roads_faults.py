@@ -101,3 +101,21 @@ def test_roads_pickle_and_copy():
         for clone in (pickle.loads(pickle.dumps(road)), copy.deepcopy(road)):
             assert repr(clone) == repr(road)
             np.testing.assert_array_equal(clone.sample(1.0)[0], road.sample(1.0)[0])
+
+
+def test_faults_pickle_and_copy():
+    import copy
+    import pickle
+
+    faults = [
+        hg.Fault.none(),
+        hg.Fault.gain(0.5, 0.25, onset=1.5),
+        hg.Fault.split(hg.Fault.bias(120.0, 0.0), hg.Fault.stuck(onset=2.0)),
+        hg.Fault.dead(front=False),
+        hg.Fault.intermittent(period=0.5, duty=0.3, effectiveness=0.2, onset=0.1),
+        hg.Fault.drift(),
+    ]
+    for fault in faults:
+        for clone in (pickle.loads(pickle.dumps(fault)), copy.deepcopy(fault)):
+            assert clone == fault
+            assert clone.front == fault.front and clone.rear == fault.rear
