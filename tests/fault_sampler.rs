@@ -9,69 +9,13 @@ use halfcar::fault_sampler::{episode_seed, fault_rng, kind_code, FaultSamplerCon
 use halfcar::params::Params;
 use halfcar::randomisation::DomainRandomisation;
 use halfcar::road::{iso_class_roughness, RoadSpec};
+use statrs::distribution::{ChiSquared, ContinuousCDF};
 
 const N: u64 = 10_000;
 /// Significance level of every distribution test (several tests: keep false alarms rare).
 const ALPHA: f64 = 1e-3;
 
 // ---- statistics -----------------------------------------------------------------------------
-
-fn ln_gamma(x: f64) -> f64 {
-    // Lanczos approximation (g = 7, n = 9).
-    const C: [f64; 9] = [
-        0.999_999_999_999_809_9,
-        676.520_368_121_885_1,
-        -1_259.139_216_722_402_8,
-        771.323_428_777_653_1,
-        -176.615_029_162_140_6,
-        12.507_343_278_686_905,
-        -0.138_571_095_265_720_12,
-        9.984_369_578_019_572e-6,
-        1.505_632_735_149_311_6e-7,
-    ];
-    let x = x - 1.0;
-    let mut a = C[0];
-    let t = x + 7.5;
-    for (i, c) in C.iter().enumerate().skip(1) {
-        a += c / (x + i as f64);
-    }
-    0.5 * (2.0 * std::f64::consts::PI).ln() + (x + 0.5) * t.ln() - t + a.ln()
-}
-
-/// Regularised upper incomplete gamma `Q(a, x)`.
-fn gamma_q(a: f64, x: f64) -> f64 {
-    if x < a + 1.0 {
-        let (mut sum, mut term, mut n) = (1.0 / a, 1.0 / a, a);
-        for _ in 0..1000 {
-            n += 1.0;
-            term *= x / n;
-            sum += term;
-            if term.abs() < sum.abs() * 1e-15 {
-                break;
-            }
-        }
-        1.0 - sum * (-x + a * x.ln() - ln_gamma(a)).exp()
-    } else {
-        // Lentz continued fraction.
-        let (mut b, mut c, mut d) = (x + 1.0 - a, 1.0 / 1e-300, 1.0 / (x + 1.0 - a));
-        let mut h = d;
-        for i in 1..1000 {
-            let an = -(i as f64) * (i as f64 - a);
-            b += 2.0;
-            d = an * d + b;
-            d = if d.abs() < 1e-300 { 1e-300 } else { d };
-            c = b + an / c;
-            c = if c.abs() < 1e-300 { 1e-300 } else { c };
-            d = 1.0 / d;
-            let delta = d * c;
-            h *= delta;
-            if (delta - 1.0).abs() < 1e-15 {
-                break;
-            }
-        }
-        (-x + a * x.ln() - ln_gamma(a)).exp() * h
-    }
-}
 
 /// Pearson chi-square statistic and p-value of `counts` against probabilities `probs`.
 fn chi_square(counts: &[u64], probs: &[f64]) -> (f64, f64) {
@@ -85,7 +29,7 @@ fn chi_square(counts: &[u64], probs: &[f64]) -> (f64, f64) {
         })
         .sum();
     let dof = (counts.len() - 1) as f64;
-    (stat, gamma_q(dof / 2.0, stat / 2.0))
+    (stat, ChiSquared::new(dof).expect("dof > 0").sf(stat))
 }
 
 /// One-sample KS statistic `D` and its asymptotic p-value against the uniform on `[lo, hi]`.
