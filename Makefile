@@ -2,7 +2,7 @@
 # Both set up everything on a fresh machine: a venv in .venv with the package built by maturin.
 PY      := .venv/bin/python
 VENV    := VIRTUAL_ENV=$(CURDIR)/.venv PATH=$(CURDIR)/.venv/bin:$(PATH)
-EXTRAS  ?= test,rl
+EXTRAS  ?= test,rl,bench
 
 .PHONY: demo test lint rust-test py-test build bench clean
 
@@ -16,7 +16,7 @@ build: .venv/.deps
 	$(VENV) maturin develop --quiet --release --extras $(EXTRAS)
 
 demo: build
-	$(PY) -m halfcar_gym.demo
+	.venv/bin/halfcar-gym paper --quick
 
 lint: .venv/.deps build
 	cargo fmt --all -- --check

@@ -1,0 +1,277 @@
+"""The ``halfcar-gym`` console command.
+
+    halfcar-gym paper [--seeds N] [--out DIR] [--retune] [--quick] [--duration S] [--no-figures]
+    halfcar-gym evaluate --suite NAME --controllers a,b[,...] [--seeds N] [--baseline NAME] [--csv PATH]
+
+``paper`` reproduces the paper's Section 4 on our model: Table 2 (SMC, GASMC, FRSMC; healthy,
+improvement against SMC) and Table 3 (NF(SMC) healthy, Fault = SMC under δ = 0.5, PSFTC, FRFTC
+under δ = 0.5; improvement against Fault), each with the paper's numbers beside ours, written to
+``DIR`` (default ``paper-results``) as ``table2.csv``/``.md``, ``table3.csv``/``.md``, the
+improvement bar charts ``fig12.png``, ``fig19.png`` and the time series ``fig06.png`` ...
+``fig11.png`` (healthy) and ``fig13.png`` ... ``fig18.png`` (δ = 0.5): body acceleration, pitch
+acceleration, front/rear deflection, front/rear tire load, first seed, first 5 s. Roads: the
+``paper-healthy`` and ``paper-fault`` suites (ISO 8608 class B, 60 km/h), seeds 0..N-1, control
+every plant step (1 ms). GASMC and PSFTC come from ``data/tuned_baselines.toml`` (``--retune``
+reruns the GA/PSO tuning first and writes ``DIR/tuned_baselines.toml``). ``--quick``: 5 s runs.
+``--controller-params JSON``: overrides for every controller (the tuned baselines get them on top
+of their tuned values; with ``--retune`` they are held fixed during the tuning).
+Figures and progress bars need the ``bench`` extra (matplotlib, tqdm).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+import time
+from collections.abc import Mapping, Sequence
+from dataclasses import replace
+from pathlib import Path
+from typing import Any
+
+from . import evaluate as ev
+from . import scenarios, tuning
+from ._core import INDICATORS
+
+#: The paper's Table 2 (healthy) and Table 3 (δ = 0.5), RMS in SI units. Table 3 prints the
+#: faulty rear deflection as 0.2461 (ten times every other value; probably 0.0246): kept as printed.
+PAPER_TABLE2: dict[str, dict[str, float]] = {
+    "SMC": dict(zip(INDICATORS, (0.1856, 0.3207, 0.0134, 0.0127, 329.5, 320.1), strict=True)),
+    "GASMC": dict(zip(INDICATORS, (0.1464, 0.3031, 0.0125, 0.0117, 314.9, 303.4), strict=True)),
+    "FRSMC": dict(zip(INDICATORS, (0.1318, 0.2678, 0.0109, 0.0099, 279.1, 266.94), strict=True)),
+}
+PAPER_TABLE3: dict[str, dict[str, float]] = {
+    "NF(SMC)": PAPER_TABLE2["SMC"],
+    "Fault": dict(zip(INDICATORS, (0.5041, 0.3653, 0.0256, 0.2461, 676.7, 642.1), strict=True)),
+    "PSFTC": dict(zip(INDICATORS, (0.1595, 0.3272, 0.0142, 0.0133, 344.4, 332.5), strict=True)),
+    "FRFTC": dict(zip(INDICATORS, (0.1514, 0.3195, 0.0129, 0.0116, 320.1, 316.5), strict=True)),
+}
+SERIES = [
+    ("body_acc", "body acceleration (m/s²)"),
+    ("pitch_acc", "pitch acceleration (rad/s²)"),
+    ("defl_front", "front suspension deflection (m)"),
+    ("defl_rear", "rear suspension deflection (m)"),
+    ("tire_load_front", "front tire dynamic load (N)"),
+    ("tire_load_rear", "rear tire dynamic load (N)"),
+]
+
+
+def _improvement_pct(table: ev.Table, policy: str, metric: str) -> float:
+    return float(table.value(policy, metric, column="improvement_pct"))
+
+
+def paper_improvement(paper: Mapping[str, Mapping[str, float]], policy: str, base: str, metric: str) -> float:
+    """The paper's improvement % of ``policy`` over ``base`` from its tables."""
+    b = paper[base][metric]
+    return 100.0 * (b - paper[policy][metric]) / b
+
+
+def _bar_chart(path: Path, table: ev.Table, paper: Mapping[str, Mapping[str, float]], policies: Sequence[str],
+               base: str, title: str) -> None:  # fmt: skip
+    import matplotlib.pyplot as plt
+    import numpy as np
+
+    fig, ax = plt.subplots(figsize=(9, 4))
+    x = np.arange(len(INDICATORS))
+    width = 0.8 / (2 * len(policies))
+    for i, p in enumerate(policies):
+        ours = [_improvement_pct(table, p, m) for m in INDICATORS]
+        err = [table.value(p, m, column="improvement_ci_half") for m in INDICATORS]
+        err = [0.0 if math.isnan(e) else e for e in err]
+        theirs = [paper_improvement(paper, p, base, m) for m in INDICATORS]
+        ax.bar(x + (2 * i) * width - 0.4 + width / 2, ours, width, yerr=err, label=f"{p} (ours)")
+        ax.bar(x + (2 * i + 1) * width - 0.4 + width / 2, theirs, width, label=f"{p} (paper)", hatch="//",
+               alpha=0.6)  # fmt: skip
+    ax.axhline(0, color="k", lw=0.8)
+    ax.set_xticks(x, INDICATORS, rotation=20)
+    ax.set_ylabel(f"improvement over {base} (%)")
+    ax.set_title(title)
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(path, dpi=90)
+    plt.close(fig)
+
+
+def _time_series(out: Path, first_fig: int, runs: Sequence[tuple[str, Any]], title: str) -> list[Path]:
+    """One PNG per signal of SERIES, each with every ``(label, SimulationResult)``."""
+    import matplotlib.pyplot as plt
+
+    paths = []
+    for k, (key, ylabel) in enumerate(SERIES):
+        fig, ax = plt.subplots(figsize=(8, 3))
+        for label, r in runs:
+            t = r.series["t"]
+            keep = t <= 5.0
+            ax.plot(t[keep], r.series[key][keep], lw=0.9, label=label)
+        ax.set_xlabel("t (s)")
+        ax.set_ylabel(ylabel)
+        ax.set_title(f"Fig. {first_fig + k}: {ylabel.split(' (')[0]}, {title}")
+        ax.legend(fontsize=8)
+        fig.tight_layout()
+        path = out / f"fig{first_fig + k:02d}.png"
+        fig.savefig(path, dpi=90)
+        plt.close(fig)
+        paths.append(path)
+    return paths
+
+
+class _Progress:
+    def __init__(self, total: int, enabled: bool = True):
+        self.bar = None
+        if enabled:
+            try:
+                from tqdm import tqdm
+
+                self.bar = tqdm(total=total, desc="halfcar-gym paper", unit="run", file=sys.stderr)
+            except ImportError:  # pragma: no cover - without the bench extra
+                self.bar = None
+
+    def __call__(self, n: int) -> None:
+        if self.bar is not None:
+            self.bar.update(n)
+
+    def close(self) -> None:
+        if self.bar is not None:
+            self.bar.close()
+
+
+def paper(args: argparse.Namespace) -> int:
+    t0 = time.perf_counter()
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    duration = args.duration if args.duration is not None else (5.0 if args.quick else None)
+    seeds = list(range(args.seeds))
+    over = dict(args.controller_params or {})
+    specs: dict[str, Any] = {
+        name: {"controller": "smc", **tuning.load_baseline(name)[1], **over} for name in tuning.BASELINES
+    }
+    if args.retune:
+        results = []
+        for name in tuning.BASELINES:
+            r = tuning.tune(name, fixed=over)
+            print(
+                f"retuned {name}: J = {r.objective:.4f} (smc {r.smc_objective:.4f}), {r.evaluated} "
+                f"candidates in {r.wall_s:.1f} s ({r.candidates_per_s:.0f}/s)"
+            )
+            results.append(r)
+            specs[name] = {"controller": "smc", **r.params}
+        tuning.write_baselines(results, out / "tuned_baselines.toml")
+    gasmc, psftc = specs["gasmc"], specs["psftc"]
+    smc = {"controller": "smc", **over}
+    frsmc = {"controller": "rbf_fosmc", **over}
+    frftc = {"controller": "rbf_fosmc_ftc", **over}
+
+    healthy = scenarios.load("paper-healthy")
+    fault = scenarios.load("paper-fault")
+    if duration is not None:
+        healthy = [replace(s, duration=duration) for s in healthy]
+        fault = [replace(s, duration=duration) for s in fault]
+    cp = args.control_period
+    n_runs = len(seeds) * 6 + (0 if args.no_figures else 6)
+    progress = _Progress(n_runs, enabled=not args.no_progress)
+    kw = {"seeds": seeds, "control_period": cp, "progress": progress}
+    t2 = ev.evaluate({"SMC": smc, "GASMC": gasmc, "FRSMC": frsmc}, healthy, baseline="SMC", **kw)
+    f3 = ev.evaluate({"Fault": smc, "PSFTC": psftc, "FRFTC": frftc}, fault, **kw)
+    t3 = ev.merge(
+        [(t2, {"SMC": "NF(SMC)"}), (f3, {"Fault": "Fault", "PSFTC": "PSFTC", "FRFTC": "FRFTC"})],
+        baseline="Fault",
+        suite="paper-healthy+paper-fault",
+        scenario="δ = 0.5 (NF(SMC): healthy)",
+    )
+    what = (
+        f"ISO 8608 class B, 60 km/h, {healthy[0].duration:g} s, seeds 0..{len(seeds) - 1}, "
+        f"control every {(cp or healthy[0].dt) * 1e3:g} ms; mean ± 95 % CI (Student t) over seeds, "
+        "(paired improvement %)"
+        + (f"; controller_params {json.dumps(over)} for every controller" if over else "")
+        + ("; GASMC/PSFTC retuned" if args.retune else "; GASMC/PSFTC from data/tuned_baselines.toml")
+    )
+    texts = {}
+    for name, table, paper_t, head in (
+        ("table2", t2, PAPER_TABLE2, "Table 2 (healthy), improvement vs SMC"),
+        ("table3", t3, PAPER_TABLE3, "Table 3 (δ = 0.5; NF(SMC) healthy), improvement vs Fault"),
+    ):
+        table.to_csv(out / f"{name}.csv", paper=paper_t)
+        md = table.to_markdown(paper=paper_t)
+        texts[name] = f"{head}. {what}\n\n{md}"
+        (out / f"{name}.md").write_text(texts[name], encoding="utf-8")
+
+    if not args.no_figures:
+        import matplotlib
+
+        matplotlib.use("Agg")
+        s0 = seeds[0]
+
+        def one(sc, spec):
+            nc = ev.resolve(spec)
+            return sc.simulate(
+                nc.controller, seed=s0, control_period=cp, controller_params=dict(nc.params) or None
+            )
+
+        h = [(lab, one(healthy[0], sp)) for lab, sp in (("SMC", smc), ("GASMC", gasmc), ("FRSMC", frsmc))]
+        progress(3)
+        f = [(lab, one(fault[0], sp)) for lab, sp in (("Fault", smc), ("PSFTC", psftc), ("FRFTC", frftc))]
+        progress(3)
+        _time_series(out, 6, h, f"healthy, seed {s0}")
+        _time_series(out, 13, f, f"δ = 0.5, seed {s0}")
+        _bar_chart(out / "fig12.png", t2, PAPER_TABLE2, ["GASMC", "FRSMC"], "SMC",
+                   "Fig. 12: improvement over SMC (healthy)")  # fmt: skip
+        _bar_chart(out / "fig19.png", t3, PAPER_TABLE3, ["PSFTC", "FRFTC"], "Fault",
+                   "Fig. 19: improvement over Fault (SMC, δ = 0.5)")  # fmt: skip
+    progress.close()
+    print(texts["table2"])
+    print(texts["table3"])
+    print(f"wrote {out}/ in {time.perf_counter() - t0:.1f} s")
+    return 0
+
+
+def evaluate_cmd(args: argparse.Namespace) -> int:
+    names = [c.strip() for c in args.controllers.split(",") if c.strip()]
+    seeds = None if args.seeds is None else list(range(args.seeds))
+    suite = scenarios.load(args.suite)
+    table = ev.evaluate(names, suite, seeds=seeds, baseline=args.baseline, control_period=args.control_period)
+    if args.csv:
+        table.to_csv(args.csv)
+    print(f"suite {suite.name} v{suite.version}: mean ± 95 % CI over seeds"
+          + (f", (paired improvement % vs {args.baseline})" if args.baseline else ""))  # fmt: skip
+    print(table.to_markdown())
+    return 0
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(prog="halfcar-gym", description=__doc__,
+                                 formatter_class=argparse.RawDescriptionHelpFormatter)  # fmt: skip
+    sub = ap.add_subparsers(dest="cmd", required=True)
+    p = sub.add_parser("paper", help="reproduce the paper's Tables 2 and 3 and Figs. 6-19")
+    p.add_argument("--seeds", type=int, default=10, help="road seeds 0..N-1 (default 10)")
+    p.add_argument("--out", default="paper-results", help="output directory")
+    p.add_argument("--retune", action="store_true", help="rerun the GA/PSO tuning of GASMC and PSFTC")
+    p.add_argument("--quick", action="store_true", help="5 s runs instead of the suites' 10 s")
+    p.add_argument("--duration", type=float, default=None, help="s per run (overrides --quick)")
+    p.add_argument("--control-period", type=float, default=None, help="s (default: every 1 ms plant step)")
+    p.add_argument("--controller-params", type=json.loads, default=None,
+                   help='JSON overrides for every controller, e.g. \'{"damper_cancel": 1}\' '
+                        "(add --retune to tune GASMC/PSFTC under them too)")  # fmt: skip
+    p.add_argument("--no-figures", action="store_true", help="tables only")
+    p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    e = sub.add_parser("evaluate", help="controllers on a scenario suite: mean ± 95 %% CI table")
+    e.add_argument("--suite", required=True, help=f"one of {scenarios.list()} or a .toml path")
+    e.add_argument(
+        "--controllers", required=True, help="comma-separated names (CONTROLLER_NAMES, gasmc, psftc)"
+    )
+    e.add_argument("--seeds", type=int, default=None, help="seeds 0..N-1 (default: the suite's)")
+    e.add_argument("--baseline", default=None, help="one of --controllers")
+    e.add_argument("--control-period", type=float, default=None, help="s (default: every plant step)")
+    e.add_argument("--csv", default=None, help="also write the tidy rows as CSV")
+    args = ap.parse_args(argv)
+    if getattr(args, "seeds", None) is not None and args.seeds < 1:
+        ap.error(f"--seeds {args.seeds}: expected >= 1")
+    try:
+        return paper(args) if args.cmd == "paper" else evaluate_cmd(args)
+    except ValueError as err:
+        print(f"halfcar-gym: error: {err}", file=sys.stderr)
+        return 2
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,583 @@
+"""Evaluation harness: policies × scenario suite × seeds → a tidy table of mean ± 95 % CI.
+
+    >>> from halfcar_gym import evaluate as ev
+    >>> table = ev.evaluate(["smc", "gasmc", "rbf_fosmc"], "paper-healthy", seeds=range(10), baseline="smc")
+    >>> print(table.to_markdown())
+    >>> table.to_csv("table.csv")
+
+Policies (``policies`` is a list of specs, or a mapping label → spec):
+
+* a name of ``CONTROLLER_NAMES`` (``passive``, ``smc``, ``fosmc``, ``rbf_fosmc``,
+  ``rbf_fosmc_ftc``) or of a tuned baseline (``gasmc``, ``psftc``; see :mod:`halfcar_gym.tuning`);
+* a dict ``{"controller": name, **controller_params}`` (overrides of ``controller_defaults``);
+* an object with SB3-style ``predict(obs, state, episode_start, deterministic) -> (actions, state)``,
+  or a factory ``env -> such object`` (e.g. ``lambda env: ReferencePolicy(env, "smc")``).
+
+Named controllers (the first two kinds) run through :func:`halfcar_gym.simulate` (one car per
+scenario × seed, GIL released, a thread per core); ``predict`` policies run on the native vector
+env, one car per seed, one batch per scenario, with ``terminate_on_travel=False`` so every run
+lasts the scenario's duration. For vector-env runs ``body_acc_wk`` is NaN (the Wk filter is
+only in ``simulate``) and ``travel_hits``/``peak_force`` are sampled every control period
+instead of every plant step.
+
+Statistics, per policy, scenario and metric over the seeds (``n`` runs): mean, sample standard
+deviation, the 95 % confidence interval of the mean with Student's t (``t_{0.975, n-1} s/√n``),
+and the improvement against ``baseline`` in percent, **paired over seeds**: for each seed
+``100 (b − x)/b`` (positive = smaller than the baseline, the paper's "decreased by"), then its
+mean and 95 % CI. With more than one scenario, rows with ``scenario = "*"`` pool every
+scenario × seed pair. The t quantile is computed here (no scipy at runtime; see
+:func:`t_quantile`).
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import math
+import os
+from collections.abc import Callable, Iterable, Mapping, Sequence
+from concurrent.futures import ThreadPoolExecutor
+from dataclasses import dataclass, field, replace
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from ._core import CONTROLLER_NAMES, INDICATORS, default_params
+from .scenarios import Scenario, Suite, load
+
+__all__ = [
+    "METRICS",
+    "Table",
+    "ci95",
+    "evaluate",
+    "merge",
+    "paired_improvement",
+    "resolve",
+    "run_named",
+    "t_quantile",
+]
+
+#: Metrics collected per run: the six RMS indicators, ISO 2631 Wk-weighted body acceleration
+#: (m/s²), travel-limit hits (plant steps beyond the travel limit, both axles) and peak
+#: delivered force (N, larger axle).
+METRICS: tuple[str, ...] = (*INDICATORS, "body_acc_wk", "travel_hits", "peak_force")
+
+#: Metrics for which the improvement % is computed (the rest are counts or peaks).
+IMPROVABLE: tuple[str, ...] = (*INDICATORS, "body_acc_wk")
+
+
+# ---- statistics ----------------------------------------------------------------------------------
+def _betacf(a: float, b: float, x: float) -> float:
+    """Continued fraction of the regularised incomplete beta function (modified Lentz)."""
+    tiny = 1e-300
+    qab, qap, qam = a + b, a + 1.0, a - 1.0
+    c, d = 1.0, 1.0 - qab * x / qap
+    d = 1.0 / (d if abs(d) > tiny else tiny)
+    h = d
+    for m in range(1, 300):
+        m2 = 2 * m
+        aa = m * (b - m) * x / ((qam + m2) * (a + m2))
+        d = 1.0 + aa * d
+        d = 1.0 / (d if abs(d) > tiny else tiny)
+        c = 1.0 + aa / c if abs(c) > tiny else 1.0 + aa / tiny
+        h *= d * c
+        aa = -(a + m) * (qab + m) * x / ((a + m2) * (qap + m2))
+        d = 1.0 + aa * d
+        d = 1.0 / (d if abs(d) > tiny else tiny)
+        c = 1.0 + aa / c if abs(c) > tiny else 1.0 + aa / tiny
+        delta = d * c
+        h *= delta
+        if abs(delta - 1.0) < 1e-15:
+            break
+    return h
+
+
+def _betainc(a: float, b: float, x: float) -> float:
+    """Regularised incomplete beta I_x(a, b)."""
+    if x <= 0.0:
+        return 0.0
+    if x >= 1.0:
+        return 1.0
+    ln = math.lgamma(a + b) - math.lgamma(a) - math.lgamma(b) + a * math.log(x) + b * math.log1p(-x)
+    front = math.exp(ln)
+    if x < (a + 1.0) / (a + b + 2.0):
+        return front * _betacf(a, b, x) / a
+    return 1.0 - front * _betacf(b, a, 1.0 - x) / b
+
+
+def _t_cdf(t: float, df: float) -> float:
+    tail = 0.5 * _betainc(df / 2.0, 0.5, df / (df + t * t))
+    return 1.0 - tail if t >= 0 else tail
+
+
+def t_quantile(p: float, df: float) -> float:
+    """Quantile of Student's t with ``df`` degrees of freedom (``0 < p < 1``, ``df > 0``).
+
+    Bisection on the CDF written with the regularised incomplete beta function (continued
+    fraction), to ~1e-12: matches ``scipy.stats.t.ppf`` (tested) without making scipy (~40 MB) a
+    runtime dependency for one number per table cell."""
+    if not 0.0 < p < 1.0:
+        raise ValueError(f"p = {p}: expected 0 < p < 1")
+    if not df > 0:
+        raise ValueError(f"df = {df}: expected df > 0")
+    if p == 0.5:
+        return 0.0
+    if p < 0.5:
+        return -t_quantile(1.0 - p, df)
+    lo, hi = 0.0, 1.0
+    while _t_cdf(hi, df) < p:
+        hi *= 2.0
+    for _ in range(200):
+        mid = 0.5 * (lo + hi)
+        if _t_cdf(mid, df) < p:
+            lo = mid
+        else:
+            hi = mid
+        if hi - lo < 1e-13 * max(1.0, hi):
+            break
+    return 0.5 * (lo + hi)
+
+
+def ci95(values: Iterable[float]) -> tuple[float, float, float]:
+    """``(mean, half_width, std)`` of ``values``: the 95 % CI of the mean is ``mean ± half_width``
+    with ``half_width = t_{0.975, n-1} · std / √n`` (``std`` with ddof = 1). ``n = 1`` gives a NaN
+    half-width and std; NaNs in ``values`` propagate."""
+    v = np.asarray(list(values), dtype=float)
+    n = v.size
+    if n == 0:
+        return math.nan, math.nan, math.nan
+    mean = float(v.mean())
+    if n < 2:
+        return mean, math.nan, math.nan
+    std = float(v.std(ddof=1))
+    return mean, t_quantile(0.975, n - 1) * std / math.sqrt(n), std
+
+
+def paired_improvement(values: Sequence[float], baseline: Sequence[float]) -> tuple[float, float]:
+    """Improvement of ``values`` over ``baseline`` in percent, paired element by element (same
+    seed): ``100 (b − x)/b`` per pair, returned as ``(mean, 95 % CI half-width)``."""
+    x, b = np.asarray(values, dtype=float), np.asarray(baseline, dtype=float)
+    if x.shape != b.shape:
+        raise ValueError(f"paired_improvement: {x.shape} values against {b.shape} baseline values")
+    with np.errstate(divide="ignore", invalid="ignore"):
+        pct = 100.0 * (b - x) / b
+    mean, half, _ = ci95(pct)
+    return mean, half
+
+
+# ---- policies ------------------------------------------------------------------------------------
+@dataclass(frozen=True)
+class NamedController:
+    """A reference controller run through ``simulate``: ``controller`` of ``CONTROLLER_NAMES``
+    with ``params`` overrides of ``controller_defaults``."""
+
+    controller: str
+    params: Mapping[str, Any] = field(default_factory=dict)
+
+
+def resolve(spec: Any) -> NamedController | Any:
+    """A policy spec as a :class:`NamedController` (names, tuned baseline names, dicts) or the
+    spec itself (``predict`` objects and factories). Raises ValueError for unknown names."""
+    if isinstance(spec, NamedController):
+        return spec
+    if isinstance(spec, str):
+        if spec in CONTROLLER_NAMES:
+            return NamedController(spec)
+        from .tuning import BASELINES, load_baseline
+
+        if spec in BASELINES:
+            name, params = load_baseline(spec)
+            return NamedController(name, params)
+        raise ValueError(
+            f"policy {spec!r}: expected one of {list(CONTROLLER_NAMES) + list(BASELINES)}, a dict with "
+            "'controller', or an object with predict()"
+        )
+    if isinstance(spec, Mapping):
+        params = dict(spec)
+        name = params.pop("controller", None)
+        if name not in CONTROLLER_NAMES:
+            raise ValueError(
+                f"policy {spec!r}: a dict policy needs 'controller' = one of {list(CONTROLLER_NAMES)}"
+            )
+        return NamedController(name, params)
+    if hasattr(spec, "predict") or callable(spec):
+        return spec
+    raise ValueError(f"policy {spec!r}: expected a name, a dict, or an object with predict()")
+
+
+def _label(spec: Any, i: int) -> str:
+    if isinstance(spec, str):
+        return spec
+    if isinstance(spec, Mapping):
+        return str(spec.get("controller", f"policy{i}"))
+    return getattr(spec, "name", None) or f"{type(spec).__name__}{i}"
+
+
+def _metrics_of(result: Any) -> dict[str, float]:
+    e = result.extra
+    return {
+        **{k: float(result.metrics[k]) for k in INDICATORS},
+        "body_acc_wk": float(e["body_acc_wk"]),
+        "travel_hits": float(e["travel_hits_front"] + e["travel_hits_rear"]),
+        "peak_force": float(max(e["peak_force_front"], e["peak_force_rear"])),
+    }
+
+
+def run_named(
+    jobs: Sequence[tuple[Scenario, NamedController, int]],
+    *,
+    duration: float | None = None,
+    control_period: float | None = None,
+    workers: int | None = None,
+) -> list[dict[str, float]]:
+    """Metrics (keys :data:`METRICS`) of each ``(scenario, controller, seed)`` job, in order, run
+    through ``simulate`` on ``workers`` threads (default: all cores; the simulation releases the
+    GIL). ``duration`` overrides the scenarios' duration (s)."""
+
+    def one(job: tuple[Scenario, NamedController, int]) -> dict[str, float]:
+        sc, nc, seed = job
+        from .simulation import simulate
+
+        r = simulate(
+            nc.controller,
+            duration=sc.duration if duration is None else duration,
+            dt=sc.dt,
+            road=sc.road,
+            fault=sc.fault,
+            seed=int(seed),
+            params=dict(sc.params) or None,
+            control_period=control_period,
+            record=False,
+            controller_params=dict(nc.params) or None,
+        )
+        return _metrics_of(r)
+
+    workers = workers or os.cpu_count() or 1
+    if workers == 1 or len(jobs) < 4:
+        return [one(j) for j in jobs]
+    with ThreadPoolExecutor(max_workers=workers) as pool:
+        return list(pool.map(one, jobs, chunksize=max(1, len(jobs) // (8 * workers))))
+
+
+def _run_predict(
+    spec: Any, sc: Scenario, seeds: Sequence[int], control_period: float, duration: float | None
+) -> list[dict[str, float]]:
+    """One vector-env batch: car i on seed ``seeds[i]``, driven by ``spec`` for one episode."""
+    import gymnasium as gym
+
+    from ._registration import ENV_ID
+
+    dur = sc.duration if duration is None else duration
+    sc_run = replace(sc, duration=dur)
+    kw = sc_run.env_kwargs(control_period, terminate_on_travel=False)
+    n = len(seeds)
+    env = gym.make_vec(ENV_ID, num_envs=n, vectorization_mode="vector_entry_point", **kw)
+    try:
+        seeds = [int(s) for s in seeds]
+        if seeds == list(range(seeds[0], seeds[0] + n)):
+            obs, _ = env.reset(seed=seeds[0])
+        else:  # car i must get seed seeds[i] = (reset seed) + i
+            if any(s < i for i, s in enumerate(seeds)):
+                raise ValueError(f"seeds = {seeds}: non-consecutive seeds need seeds[i] >= i")
+            obs = None
+            for i, s in enumerate(seeds):
+                mask = np.zeros(n, dtype=bool)
+                mask[i] = True
+                obs, _ = env.reset(seed=s - i, options={"reset_mask": mask})
+        policy = spec if hasattr(spec, "predict") else spec(env)
+        limit = float({**default_params(), **dict(sc.params)}["travel_limit"])
+        peak = np.zeros(n)
+        hits = np.zeros(n)
+        steps = kw["max_episode_steps"]
+        state = None
+        starts = np.ones(n, dtype=bool)
+        info: dict[str, Any] = {}
+        for _ in range(steps):
+            actions, state = policy.predict(obs, state=state, episode_start=starts, deterministic=True)
+            obs, _, term, trunc, info = env.step(actions)
+            starts = term | trunc
+            peak = np.maximum(peak, np.abs(info["force"]).max(axis=1))
+            hits += (np.abs(info["defl_front"]) > limit).astype(float)
+            hits += (np.abs(info["defl_rear"]) > limit).astype(float)
+        rms = info["episode_rms"]
+        return [
+            {
+                **{k: float(rms[i, j]) for j, k in enumerate(INDICATORS)},
+                "body_acc_wk": math.nan,
+                "travel_hits": float(hits[i]),
+                "peak_force": float(peak[i]),
+            }
+            for i in range(n)
+        ]
+    finally:
+        env.close()
+
+
+# ---- table ---------------------------------------------------------------------------------------
+COLUMNS: tuple[str, ...] = (
+    "policy",
+    "suite",
+    "scenario",
+    "metric",
+    "n",
+    "mean",
+    "ci_low",
+    "ci_high",
+    "ci_half",
+    "std",
+    "baseline",
+    "improvement_pct",
+    "improvement_ci_half",
+)
+
+
+def _fmt(x: Any, digits: int = 4) -> str:
+    if isinstance(x, float):
+        if math.isnan(x):
+            return "–"
+        return f"{x:.{digits}g}"
+    return str(x)
+
+
+@dataclass
+class Table:
+    """Result of :func:`evaluate`.
+
+    Attributes:
+        rows: tidy rows (dicts with keys :data:`COLUMNS`), one per policy × scenario × metric
+            (plus ``scenario = "*"`` pooled rows when the suite has several scenarios).
+        runs: one dict per policy × scenario × seed with the raw metrics.
+        policies: labels in order; ``baseline``: the baseline's label or None.
+    """
+
+    rows: list[dict[str, Any]]
+    runs: list[dict[str, Any]]
+    policies: list[str]
+    baseline: str | None = None
+
+    def select(self, **where: Any) -> list[dict[str, Any]]:
+        """Rows whose columns equal the given values, e.g. ``select(metric="body_acc")``."""
+        return [r for r in self.rows if all(r[k] == v for k, v in where.items())]
+
+    def value(self, policy: str, metric: str, scenario: str | None = None, column: str = "mean") -> Any:
+        """One cell: ``column`` of ``policy``/``metric`` (``scenario`` default: the pooled or only one)."""
+        rows = self.select(policy=policy, metric=metric)
+        if scenario is None:
+            pooled = [r for r in rows if r["scenario"] == "*"]
+            rows = pooled or rows
+        else:
+            rows = [r for r in rows if r["scenario"] == scenario]
+        if len(rows) != 1:
+            raise KeyError(
+                f"{len(rows)} rows for policy={policy!r}, metric={metric!r}, scenario={scenario!r}"
+            )
+        return rows[0][column]
+
+    def to_csv(
+        self,
+        path: str | os.PathLike[str] | None = None,
+        *,
+        paper: Mapping[str, Mapping[str, float]] | None = None,
+    ) -> str:
+        """The tidy rows as CSV (header :data:`COLUMNS`, plus ``paper`` if ``paper`` (policy →
+        metric → value) is given; floats with full precision, NaN empty); written to ``path`` if
+        given; returns the text."""
+        buf = io.StringIO()
+        names = list(COLUMNS) + (["paper"] if paper is not None else [])
+        w = csv.DictWriter(buf, fieldnames=names, lineterminator="\n")
+        w.writeheader()
+        for r in self.rows:
+            row = {k: r[k] for k in COLUMNS}
+            if paper is not None:
+                row["paper"] = paper.get(r["policy"], {}).get(r["metric"], math.nan)
+            w.writerow({k: ("" if isinstance(v, float) and math.isnan(v) else v) for k, v in row.items()})
+        text = buf.getvalue()
+        if path is not None:
+            Path(path).write_text(text, encoding="utf-8")
+        return text
+
+    def to_markdown(
+        self,
+        *,
+        scenario: str | None = None,
+        metrics: Sequence[str] = METRICS,
+        improvement: bool = True,
+        paper: Mapping[str, Mapping[str, float]] | None = None,
+        labels: Mapping[str, str] | None = None,
+    ) -> str:
+        """A wide Markdown table: one row per metric, one column per policy with ``mean ± CI
+        half-width`` and (if a baseline is set and ``improvement``) the paired improvement % ± its
+        95 % CI half-width.
+        ``paper`` (policy → metric → value) adds a "paper" column after each policy it names;
+        ``labels`` renames policy columns. ``scenario`` default: the pooled or only scenario."""
+        labels = dict(labels or {})
+        header = ["metric"]
+        for p in self.policies:
+            header.append(labels.get(p, p))
+            if paper and p in paper:
+                header.append(f"{labels.get(p, p)} (paper)")
+        lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
+        for m in metrics:
+            cells = [m]
+            for p in self.policies:
+                mean = self.value(p, m, scenario)
+                half = self.value(p, m, scenario, "ci_half")
+                cell = _fmt(mean) + ("" if math.isnan(half) else f" ± {_fmt(half, 2)}")
+                if improvement and self.baseline and p != self.baseline and m in IMPROVABLE:
+                    imp = self.value(p, m, scenario, "improvement_pct")
+                    imp_half = self.value(p, m, scenario, "improvement_ci_half")
+                    if not math.isnan(imp):
+                        cell += (
+                            f" ({imp:+.1f} %" + ("" if math.isnan(imp_half) else f" ± {imp_half:.1f}") + ")"
+                        )
+                cells.append(cell)
+                if paper and p in paper:
+                    cells.append(_fmt(paper[p].get(m, math.nan)))
+            lines.append("| " + " | ".join(cells) + " |")
+        return "\n".join(lines) + "\n"
+
+    def to_markdown_long(self) -> str:
+        """The tidy rows as a Markdown table (every column of :data:`COLUMNS`)."""
+        lines = ["| " + " | ".join(COLUMNS) + " |", "|" + "---|" * len(COLUMNS)]
+        for r in self.rows:
+            lines.append("| " + " | ".join(_fmt(r[c]) for c in COLUMNS) + " |")
+        return "\n".join(lines) + "\n"
+
+
+def merge(
+    parts: Sequence[tuple[Table, Mapping[str, str]]],
+    *,
+    baseline: str | None = None,
+    suite: str = "merged",
+    scenario: str = "merged",
+) -> Table:
+    """One table from several: the policies of each ``(table, {old label: new label})`` part
+    (only those named), their runs renamed to ``scenario`` so that policies evaluated on different
+    scenarios (e.g. SMC healthy beside SMC under a fault) share one column set, paired over seeds
+    against ``baseline`` (a new label). Each part must hold a single scenario."""
+    runs: list[dict[str, Any]] = []
+    labels: list[str] = []
+    for table, names in parts:
+        if len({r["scenario"] for r in table.runs}) != 1:
+            raise ValueError("merge: each part must hold exactly one scenario")
+        for old, new in names.items():
+            if old not in table.policies:
+                raise ValueError(f"merge: no policy {old!r} in {table.policies}")
+            labels.append(new)
+            runs += [{**r, "policy": new, "scenario": scenario} for r in table.runs if r["policy"] == old]
+    if len(set(labels)) != len(labels):
+        raise ValueError(f"merge: duplicate labels {labels}")
+    if baseline is not None and baseline not in labels:
+        raise ValueError(f"baseline = {baseline!r}: expected one of {labels}")
+    return Table(_aggregate(runs, labels, [scenario], suite, baseline), runs, labels, baseline)
+
+
+def evaluate(
+    policies: Sequence[Any] | Mapping[str, Any],
+    suite: Suite | str | Sequence[Scenario],
+    *,
+    seeds: Iterable[int] | None = None,
+    baseline: str | None = None,
+    duration: float | None = None,
+    control_period: float | None = None,
+    env_control_period: float = 0.01,
+    workers: int | None = None,
+    progress: Callable[[int], None] | None = None,
+) -> Table:
+    """Run every policy on every scenario of ``suite`` and every seed; see the module docstring.
+
+    Args:
+        policies: list of specs (labels from the names) or mapping label → spec.
+        suite: a :class:`~halfcar_gym.scenarios.Suite`, its name, or a list of scenarios.
+        seeds: road seeds (default: the suite's, per scenario).
+        baseline: label of the policy the improvement % is computed against (None: none).
+        duration: override of the scenarios' duration, s.
+        control_period: control period of the named controllers in ``simulate`` (default: every
+            plant step, as in docs/results.md).
+        env_control_period: control period of the vector env for ``predict`` policies, s.
+        workers: threads for ``simulate`` (default: all cores).
+        progress: called with the number of runs just finished (e.g. a tqdm ``update``).
+    """
+    if isinstance(suite, str):
+        suite = load(suite)
+    scenarios = list(suite)
+    if not scenarios:
+        raise ValueError("suite: expected at least one scenario")
+    suite_name = suite.name if isinstance(suite, Suite) else scenarios[0].suite
+    items = list(policies.items()) if isinstance(policies, Mapping) else [
+        (_label(p, i), p) for i, p in enumerate(policies)
+    ]  # fmt: skip
+    labels = [k for k, _ in items]
+    if len(set(labels)) != len(labels):
+        raise ValueError(f"policies: duplicate labels {labels}; pass a mapping label → spec")
+    if baseline is not None and baseline not in labels:
+        raise ValueError(f"baseline = {baseline!r}: expected one of the policies {labels}")
+    resolved = [(k, resolve(p)) for k, p in items]
+    seed_list = None if seeds is None else [int(s) for s in seeds]
+
+    runs: list[dict[str, Any]] = []
+    for label, pol in resolved:
+        if isinstance(pol, NamedController):
+            jobs = [(sc, pol, s) for sc in scenarios for s in (seed_list or sc.seeds)]
+            results = run_named(jobs, duration=duration, control_period=control_period, workers=workers)
+            for (sc, _, s), m in zip(jobs, results, strict=True):
+                runs.append({"policy": label, "scenario": sc.name, "seed": s, **m})
+            if progress:
+                progress(len(jobs))
+        else:
+            for sc in scenarios:
+                ss = seed_list or list(sc.seeds)
+                for s, m in zip(ss, _run_predict(pol, sc, ss, env_control_period, duration), strict=True):
+                    runs.append({"policy": label, "scenario": sc.name, "seed": s, **m})
+                if progress:
+                    progress(len(ss))
+    rows = _aggregate(runs, labels, [sc.name for sc in scenarios], suite_name, baseline)
+    return Table(rows=rows, runs=runs, policies=labels, baseline=baseline)
+
+
+def _aggregate(
+    runs: list[dict[str, Any]], labels: list[str], scenario_names: list[str], suite: str, baseline: str | None
+) -> list[dict[str, Any]]:
+    groups = list(scenario_names) + (["*"] if len(scenario_names) > 1 else [])
+    by: dict[tuple[str, str], list[dict[str, Any]]] = {}
+    for r in runs:
+        by.setdefault((r["policy"], r["scenario"]), []).append(r)
+        if len(scenario_names) > 1:
+            by.setdefault((r["policy"], "*"), []).append(r)
+    rows = []
+    for label in labels:
+        for g in groups:
+            mine = sorted(by.get((label, g), []), key=lambda r: (r["scenario"], r["seed"]))
+            base = (
+                sorted(by.get((baseline, g), []), key=lambda r: (r["scenario"], r["seed"]))
+                if baseline
+                else []
+            )
+            for m in METRICS:
+                mean, half, std = ci95(r[m] for r in mine)
+                imp, imp_half = math.nan, math.nan
+                if baseline and m in IMPROVABLE:
+                    if [(r["scenario"], r["seed"]) for r in mine] != [
+                        (r["scenario"], r["seed"]) for r in base
+                    ]:
+                        raise ValueError(f"policy {label!r}: seeds differ from the baseline's, cannot pair")
+                    imp, imp_half = paired_improvement([r[m] for r in mine], [r[m] for r in base])
+                rows.append(
+                    {
+                        "policy": label,
+                        "suite": suite,
+                        "scenario": g,
+                        "metric": m,
+                        "n": len(mine),
+                        "mean": mean,
+                        "ci_low": mean - half,
+                        "ci_high": mean + half,
+                        "ci_half": half,
+                        "std": std,
+                        "baseline": baseline or "",
+                        "improvement_pct": imp,
+                        "improvement_ci_half": imp_half,
+                    }
+                )
+    return rows

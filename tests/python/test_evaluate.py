@@ -1,0 +1,142 @@
+"""The evaluation harness: statistics on known data, the table writers, paired improvement,
+named vs vector-env runs."""
+
+import csv
+import io
+import math
+
+import numpy as np
+import pytest
+import scipy.stats
+
+import halfcar_gym as hg
+from halfcar_gym import evaluate as ev
+from halfcar_gym.scenarios import Scenario
+
+
+@pytest.mark.parametrize("df", [1, 2, 3, 4, 9, 19, 30, 100, 1000])
+@pytest.mark.parametrize("p", [0.6, 0.9, 0.975, 0.995, 0.025])
+def test_t_quantile_matches_scipy(p, df):
+    assert ev.t_quantile(p, df) == pytest.approx(scipy.stats.t.ppf(p, df), rel=1e-9, abs=1e-12)
+
+
+def test_t_quantile_table_values():
+    # Printed tables of t_{0.975}: df 1 -> 12.706, 4 -> 2.776, 9 -> 2.262, 19 -> 2.093.
+    for df, t in [(1, 12.706), (4, 2.776), (9, 2.262), (19, 2.093)]:
+        assert ev.t_quantile(0.975, df) == pytest.approx(t, abs=5e-4)
+    with pytest.raises(ValueError, match="p = 1"):
+        ev.t_quantile(1.0, 3)
+    with pytest.raises(ValueError, match="df = 0"):
+        ev.t_quantile(0.9, 0)
+
+
+def test_ci95_by_hand():
+    # x = 1..5: mean 3, s = sqrt(2.5), half-width = t_{0.975,4} s / sqrt(5) = 2.776445 * 0.707107.
+    mean, half, std = ev.ci95([1, 2, 3, 4, 5])
+    assert mean == 3.0
+    assert std == pytest.approx(math.sqrt(2.5))
+    assert half == pytest.approx(2.7764451 * math.sqrt(2.5) / math.sqrt(5), rel=1e-7)
+    assert half == pytest.approx(1.963243, rel=1e-6)
+    lo, hi = scipy.stats.t.interval(0.95, 4, loc=3, scale=scipy.stats.sem([1, 2, 3, 4, 5]))
+    assert (mean - half, mean + half) == pytest.approx((lo, hi), rel=1e-9)
+    m1, h1, s1 = ev.ci95([2.5])
+    assert m1 == 2.5 and math.isnan(h1) and math.isnan(s1)
+
+
+def test_paired_improvement():
+    base = [1.0, 2.0, 4.0]
+    x = [0.9, 1.6, 3.6]  # 10 %, 20 %, 10 %
+    mean, half = ev.paired_improvement(x, base)
+    assert mean == pytest.approx(40 / 3)
+    assert half == pytest.approx(ev.t_quantile(0.975, 2) * np.std([10, 20, 10], ddof=1) / math.sqrt(3))
+    # Pairing matters: unpaired means would give 100 (7/3 - 6.1/3)/(7/3) = 12.86 %.
+    assert mean != pytest.approx(100 * (7 - 6.1) / 7)
+    with pytest.raises(ValueError, match="paired"):
+        ev.paired_improvement([1.0], [1.0, 2.0])
+
+
+def _fake_table() -> ev.Table:
+    runs = []
+    for seed, (a, b) in enumerate([(1.0, 0.9), (2.0, 1.6), (4.0, 3.6)]):
+        for pol, v in (("base", a), ("new", b)):
+            m = {k: v for k in ev.METRICS}
+            runs.append({"policy": pol, "scenario": "s", "seed": seed, **m})
+    rows = ev._aggregate(runs, ["base", "new"], ["s"], "suite", "base")
+    return ev.Table(rows=rows, runs=runs, policies=["base", "new"], baseline="base")
+
+
+def test_table_writers(tmp_path):
+    table = _fake_table()
+    assert len(table.rows) == 2 * len(ev.METRICS)
+    assert table.value("new", "body_acc") == pytest.approx(6.1 / 3)
+    assert table.value("new", "body_acc", column="improvement_pct") == pytest.approx(40 / 3)
+    assert table.value("base", "body_acc", column="improvement_pct") == 0.0
+    # travel_hits / peak_force carry no improvement.
+    assert math.isnan(table.value("new", "peak_force", column="improvement_pct"))
+
+    path = tmp_path / "t.csv"
+    text = table.to_csv(path)
+    assert path.read_text() == text
+    rows = list(csv.DictReader(io.StringIO(text)))
+    assert list(rows[0]) == list(ev.COLUMNS)
+    r = next(r for r in rows if r["policy"] == "new" and r["metric"] == "body_acc")
+    assert float(r["mean"]) == pytest.approx(6.1 / 3)
+    assert float(r["ci_high"]) - float(r["mean"]) == pytest.approx(float(r["ci_half"]))
+    assert next(r for r in rows if r["metric"] == "peak_force")["improvement_pct"] == ""
+
+    md = table.to_markdown(metrics=["body_acc"], paper={"new": {"body_acc": 0.5}}, labels={"new": "NEW"})
+    lines = md.strip().splitlines()
+    assert lines[0] == "| metric | base | NEW | NEW (paper) |"
+    assert lines[1] == "|---|---|---|---|"
+    assert lines[2].startswith("| body_acc | 2.333 ± ")
+    assert "(+13.3 % ± 14.3)" in lines[2] and lines[2].endswith("| 0.5 |")
+    long = table.to_markdown_long()
+    assert long.count("\n") == 2 + len(table.rows)
+
+
+def test_evaluate_named_and_pooled():
+    suite = hg.scenarios.load("paper-fault")
+    sc = suite[0]
+    flat = Scenario("flatish", "mine", 1, hg.Road.iso8608("A"), hg.Fault.none(), duration=1.0)
+    short = [Scenario(**{**sc.__dict__, "duration": 1.0}), flat]
+    table = ev.evaluate(
+        {"P": "passive", "S": {"controller": "smc", "lambda": 5.0}, "G": "gasmc"},
+        short,
+        seeds=[0, 1, 2],
+        baseline="P",
+    )
+    assert table.policies == ["P", "S", "G"]
+    assert {r["scenario"] for r in table.rows} == {sc.name, "flatish", "*"}
+    assert table.value("S", "body_acc", scenario="*", column="n") == 6
+    # Matches a direct simulate run.
+    r = hg.simulate("smc", duration=1.0, road=sc.road, fault=sc.fault, seed=1, record=False,
+                    controller_params={"lambda": 5.0})  # fmt: skip
+    run = next(x for x in table.runs if x["policy"] == "S" and x["scenario"] == sc.name and x["seed"] == 1)
+    assert run["body_acc"] == r.metrics["body_acc"]
+    assert run["peak_force"] == max(r.extra["peak_force_front"], r.extra["peak_force_rear"])
+    with pytest.raises(ValueError, match="baseline"):
+        ev.evaluate(["smc"], short, seeds=[0], baseline="passive")
+    with pytest.raises(ValueError, match="policy 'nope'"):
+        ev.evaluate(["nope"], short, seeds=[0])
+
+
+def test_predict_policy_through_vector_env_matches_simulate():
+    sc = hg.scenarios.load("paper-healthy")[0]
+    short = [Scenario(**{**sc.__dict__, "duration": 1.0})]
+    table = ev.evaluate(
+        {"sim": "smc", "env": lambda env: hg.ReferencePolicy(env, "smc")},
+        short,
+        seeds=[3, 4],
+        control_period=0.01,
+    )
+    for seed in (3, 4):
+        a = next(r for r in table.runs if r["policy"] == "sim" and r["seed"] == seed)
+        b = next(r for r in table.runs if r["policy"] == "env" and r["seed"] == seed)
+        for k in hg.INDICATORS:
+            assert b[k] == pytest.approx(a[k], rel=1e-9), k
+        assert math.isnan(b["body_acc_wk"])
+    # Non-consecutive seeds go through masked resets.
+    t2 = ev.evaluate({"env": lambda env: hg.ReferencePolicy(env, "smc")}, short, seeds=[4, 3])
+    assert [r["seed"] for r in t2.runs] == [4, 3]
+    b4 = next(r for r in table.runs if r["policy"] == "env" and r["seed"] == 4)
+    assert t2.runs[0]["body_acc"] == pytest.approx(b4["body_acc"], rel=1e-12)
