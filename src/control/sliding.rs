@@ -11,7 +11,6 @@
 //!
 //! `D^α` and `I^α` are Grünwald–Letnikov operators with short memory, run at the control period.
 use super::reference::SkyhookReference;
-use super::GainScheduledLaw;
 use crate::car::Car;
 use crate::error::{in_range, non_negative, positive, Error, Result};
 use crate::fractional::{GlConfig, GrunwaldLetnikov};
@@ -223,20 +222,6 @@ impl SlidingModeLaw {
 
     /// `[S_heave, S_pitch, Ṡ_heave, Ṡ_pitch]` at the last call (Ṡ by finite difference).
     pub fn last_sliding(&self) -> [f64; 4] {
-        self.sliding
-    }
-}
-
-impl GainScheduledLaw for SlidingModeLaw {
-    fn reset(&mut self) {
-        SlidingModeLaw::reset(self);
-    }
-
-    fn force(&mut self, car: &Car, gains: [f64; 2], _dt: f64) -> [f64; 2] {
-        self.demand(car, gains)
-    }
-
-    fn sliding(&self, _car: &Car) -> [f64; 4] {
         self.sliding
     }
 }
