@@ -73,11 +73,6 @@ impl WkFilter {
         self.sections.iter_mut().fold(x, |v, s| s.step(v))
     }
 
-    /// Sample period, s.
-    pub fn dt(&self) -> f64 {
-        self.dt
-    }
-
     /// Clear the filter memory.
     pub fn reset(&mut self) {
         for s in &mut self.sections {

@@ -17,8 +17,14 @@ pub fn indicators(o: &Outputs) -> [f64; 6] {
 /// Accumulators over one run or episode.
 #[derive(Debug, Clone)]
 pub struct Metrics {
-    sum_sq: [f64; 6],
     wk: WkFilter,
+    totals: Totals,
+}
+
+/// The sums and counts of [`Metrics`], all zero at a reset.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+struct Totals {
+    sum_sq: [f64; 6],
     wk_sum_sq: f64,
     samples: u64,
     travel_hits: [u32; 2],
@@ -47,70 +53,60 @@ pub struct Summary {
 impl Metrics {
     /// Empty accumulators for samples every `dt` (s).
     pub fn new(dt: f64) -> Self {
-        Metrics {
-            sum_sq: [0.0; 6],
-            wk: WkFilter::new(dt),
-            wk_sum_sq: 0.0,
-            samples: 0,
-            travel_hits: [0; 2],
-            beyond_travel: [false; 2],
-            liftoff_steps: [0; 2],
-            peak_force: [0.0; 2],
-        }
+        Metrics { wk: WkFilter::new(dt), totals: Totals::default() }
     }
 
-    /// Empty the accumulators.
+    /// Empty the accumulators (the Wk filter's coefficients are kept, its memory cleared).
     pub fn reset(&mut self) {
-        let wk = self.wk.clone();
-        *self = Metrics { wk, ..Metrics::new(self.wk.dt()) };
         self.wk.reset();
+        self.totals = Totals::default();
     }
 
     /// Add one plant step: outputs `o`, delivered force `force` (N), the travel limit (m) and
     /// the static tire loads (N).
     #[inline]
     pub fn record(&mut self, o: &Outputs, force: [f64; 2], travel_limit: f64, static_load: [f64; 2]) {
-        for (acc, v) in self.sum_sq.iter_mut().zip(indicators(o)) {
+        for (acc, v) in self.totals.sum_sq.iter_mut().zip(indicators(o)) {
             *acc += v * v;
         }
         let weighted = self.wk.step(o.body_acc);
-        self.wk_sum_sq += weighted * weighted;
-        self.samples += 1;
+        self.totals.wk_sum_sq += weighted * weighted;
+        self.totals.samples += 1;
         for i in 0..2 {
             let beyond = o.deflection[i].abs() > travel_limit;
-            if beyond && !self.beyond_travel[i] {
-                self.travel_hits[i] += 1;
+            if beyond && !self.totals.beyond_travel[i] {
+                self.totals.travel_hits[i] += 1;
             }
-            self.beyond_travel[i] = beyond;
+            self.totals.beyond_travel[i] = beyond;
             if o.tire_load[i] < -static_load[i] {
-                self.liftoff_steps[i] += 1;
+                self.totals.liftoff_steps[i] += 1;
             }
-            self.peak_force[i] = self.peak_force[i].max(force[i].abs());
+            self.totals.peak_force[i] = self.totals.peak_force[i].max(force[i].abs());
         }
     }
 
     /// Whether suspension `i` is beyond its travel limit at the last sample.
     pub fn beyond_travel(&self) -> [bool; 2] {
-        self.beyond_travel
+        self.totals.beyond_travel
     }
 
     /// RMS of the six indicators so far (order of [`INDICATORS`]); no allocation.
     #[inline]
     pub fn episode_rms(&self) -> [f64; 6] {
-        let n = self.samples.max(1) as f64;
-        self.sum_sq.map(|s| (s / n).sqrt())
+        let n = self.totals.samples.max(1) as f64;
+        self.totals.sum_sq.map(|s| (s / n).sqrt())
     }
 
     /// The figures so far.
     pub fn summary(&self) -> Summary {
-        let n = self.samples.max(1) as f64;
+        let n = self.totals.samples.max(1) as f64;
         Summary {
-            rms: self.sum_sq.map(|s| (s / n).sqrt()),
-            body_acc_wk: (self.wk_sum_sq / n).sqrt(),
-            travel_hits: self.travel_hits,
-            liftoff_steps: self.liftoff_steps,
-            peak_force: self.peak_force,
-            samples: self.samples,
+            rms: self.episode_rms(),
+            body_acc_wk: (self.totals.wk_sum_sq / n).sqrt(),
+            travel_hits: self.totals.travel_hits,
+            liftoff_steps: self.totals.liftoff_steps,
+            peak_force: self.totals.peak_force,
+            samples: self.totals.samples,
         }
     }
 }
