@@ -31,6 +31,7 @@ fn control_period(c: &mut Criterion) {
         ("fosmc", ControllerKind::Fosmc),
         ("rbf_fosmc", ControllerKind::RbfFosmc),
         ("rbf_fosmc_ftc", ControllerKind::RbfFosmcFtc),
+        ("lqr", ControllerKind::Lqr),
     ] {
         let mut controller = ControllerConfig::defaults(kind).build(CONTROL_PERIOD).expect("valid defaults");
         let mut car = car();

@@ -155,6 +155,12 @@ impl Car {
         &self.params
     }
 
+    /// Vehicle speed of the car's road (the speed of its [`RoadSpec`]), m/s.
+    #[inline]
+    pub fn road_speed_mps(&self) -> f64 {
+        self.road.speed_mps()
+    }
+
     /// The actuator faults.
     pub fn fault(&self) -> &Fault {
         &self.fault

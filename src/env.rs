@@ -10,6 +10,10 @@
 //!   (10, 5)` make `k = k_max` with the surface saturated command about the force limit per
 //!   corner (`m/2 · 10 = 3 kN`, `I/(a+b) · 5 ≈ 3.5 kN`).
 //!
+//! - residual (force mode with `residual_on = Some(controller)`): the forces of that reference
+//!   controller (run inside the env every control period, e.g. `lqr` designed on this env's
+//!   reward) plus `a · residual_scale · force_limit`; `a = 0` reproduces the controller exactly.
+//!
 //! # Observation (f32, each entry divided by its scale, non-finite → 0, clipped to ±[`OBS_CLIP`])
 //! | index | quantity | unit | scale |
 //! |---|---|---|---|
@@ -24,6 +28,13 @@
 //! | gain mode: +4 | `S_heave, S_pitch, Ṡ_heave, Ṡ_pitch` of the law's last command (see below) | m/s^(1+α), rad/s^(1+α), m/s^(2+α), rad/s^(2+α) | 0.05, 0.05, 2, 2 |
 //! | `preview = K`: +K | road height `j·spacing` ahead of the front wheel minus the height under it, j = 1..K | m | 0.05 |
 //! | `observe_fault`: +2 | actuator effectiveness front, rear | – | 1 |
+//! | `observe_state` (privileged): +3 | tire deflection front, rear `zu − zg`; road height rear minus front `zg2 − zg1` | m | 0.01, 0.01, 0.05 |
+//!
+//! With `observe_state` the observation holds the whole plant state up to a common vertical
+//! translation (which no cost term sees): the rates, the suspension and tire deflections and the
+//! road's slope under the wheelbase give back `[zs, φ, zu1, zu2]` relative to the road, i.e.
+//! everything the `lqr` reference knows. It is privileged (no production car measures its tire
+//! deflection), for asymmetric actor-critic and for comparison with `lqr`.
 //!
 //! In gain mode the sliding variables are those the law computed at the start of the control
 //! period that just ran (zeros after a reset), with `Ṡ` by finite difference over the period:
@@ -47,8 +58,8 @@ use rand_pcg::Pcg64;
 
 use crate::car::{derive_seed, Car, RANDOMISATION_STREAM, ROAD_STREAM};
 use crate::control::sliding::{SlidingModeLaw, SlidingParams};
-use crate::control::{ControllerConfig, ControllerKind};
-use crate::error::{non_negative, positive, Error, Result};
+use crate::control::{Controller, ControllerConfig, ControllerKind};
+use crate::error::{in_range, non_negative, positive, Error, Result};
 use crate::fault::Fault;
 use crate::fault_sampler::{fault_rng, kind_code, FaultSamplerConfig};
 use crate::metrics::indicators;
@@ -194,6 +205,8 @@ pub struct EnvConfig {
     pub preview_spacing_m: f64,
     /// Whether the actuator effectiveness is observed.
     pub observe_fault: bool,
+    /// Whether the privileged rest of the state (tire deflections, road slope) is observed.
+    pub observe_state: bool,
     /// Whether going beyond the travel limit ends the episode.
     pub terminate_on_travel: bool,
     /// Largest switching gains `[heave (m/s^(2+α)), pitch (rad/s^(2+α))]` of gain mode.
@@ -201,6 +214,11 @@ pub struct EnvConfig {
     /// Tuning of the gain-mode sliding-mode law (its `gain` field is unused: the action sets
     /// the gains); default that of `fosmc`.
     pub gain_law: SlidingParams,
+    /// Force mode only: the reference controller the action is a residual on (`None`: plain
+    /// force actions). An `lqr` base is designed on this env's reward weights.
+    pub residual_on: Option<ControllerConfig>,
+    /// Residual force per unit action, as a fraction of the force limit, `(0, 1]`.
+    pub residual_scale: f64,
 }
 
 impl Default for EnvConfig {
@@ -223,9 +241,12 @@ impl Default for EnvConfig {
             preview: 0,
             preview_spacing_m: 0.5,
             observe_fault: false,
+            observe_state: false,
             terminate_on_travel: true,
             k_max: [10.0, 5.0],
             gain_law: ControllerConfig::defaults(ControllerKind::Fosmc).sliding,
+            residual_on: None,
+            residual_scale: 0.25,
         }
     }
 }
@@ -252,7 +273,27 @@ impl EnvConfig {
         positive("preview_spacing", self.preview_spacing_m)?;
         positive("k_max[0]", self.k_max[0])?;
         positive("k_max[1]", self.k_max[1])?;
+        in_range("residual_scale", self.residual_scale, f64::MIN_POSITIVE, 1.0)?;
+        if let Some(base) = &self.residual_on {
+            if self.action_mode != ActionMode::Force {
+                return Err(Error::invalid(
+                    "residual_on",
+                    crate::control::CONTROLLER_NAMES[base.kind as usize],
+                    "None in gain mode (residual actions are forces: use action_mode=\"force\")",
+                ));
+            }
+            base.validate()?;
+        }
         self.gain_law.validate()
+    }
+
+    /// The residual base controller, built for this env (an `lqr` on the env's reward weights).
+    fn build_base(&self) -> Result<Option<Box<dyn Controller>>> {
+        let Some(mut base) = self.residual_on else { return Ok(None) };
+        if base.kind == ControllerKind::Lqr {
+            base.lqr = base.lqr.with_reward(&self.reward);
+        }
+        base.build(self.control_period()).map(Some)
     }
 
     /// Control period, s.
@@ -270,6 +311,7 @@ impl EnvConfig {
         12 + if self.action_mode == ActionMode::Gain { 4 } else { 0 }
             + self.preview
             + if self.observe_fault { 2 } else { 0 }
+            + if self.observe_state { 3 } else { 0 }
     }
 
     /// Names of the observation entries, in order.
@@ -297,6 +339,9 @@ impl EnvConfig {
         names.extend((1..=self.preview).map(|j| format!("preview_{j}")));
         if self.observe_fault {
             names.extend(["effectiveness_front", "effectiveness_rear"].map(String::from));
+        }
+        if self.observe_state {
+            names.extend(["tire_defl_front", "tire_defl_rear", "road_slope"].map(String::from));
         }
         names
     }
@@ -390,6 +435,8 @@ pub struct EnvCar {
     car: Car,
     preview: Option<Preview>,
     law: SlidingModeLaw,
+    /// The residual base controller ([`EnvConfig::residual_on`]).
+    base: Option<Box<dyn Controller>>,
     last_action: [f64; 2],
     steps: u32,
     needs_reset: bool,
@@ -424,6 +471,7 @@ impl EnvCar {
         let car = Car::new(cfg.params.clone(), &road, fault, cfg.dt, seed)?;
         let preview = (cfg.preview > 0).then(|| Preview::new(&cfg, &road, seed));
         let law = SlidingModeLaw::new(cfg.gain_law, cfg.control_period())?;
+        let base = cfg.build_base()?;
         let mut env = EnvCar {
             cfg,
             road,
@@ -431,6 +479,7 @@ impl EnvCar {
             car,
             preview,
             law,
+            base,
             last_action: [0.0; 2],
             steps: 0,
             needs_reset: false,
@@ -545,6 +594,9 @@ impl EnvCar {
             p.reset(episode_seed);
         }
         self.law.reset();
+        if let Some(b) = self.base.as_mut() {
+            b.reset();
+        }
         self.episodes = self.episodes.wrapping_add(1);
         self.last_action = [0.0; 2];
         self.steps = 0;
@@ -608,7 +660,14 @@ impl EnvCar {
         let a = action.map(|v| if v.is_finite() { v.clamp(-1.0, 1.0) } else { 0.0 });
         self.last_action = a;
         let command = match cfg.action_mode {
-            ActionMode::Force => [a[0] * force_limit, a[1] * force_limit],
+            ActionMode::Force => match self.base.as_mut() {
+                None => [a[0] * force_limit, a[1] * force_limit],
+                Some(base) => {
+                    let u = base.command(&self.car);
+                    let r = cfg.residual_scale * force_limit;
+                    [u[0] + a[0] * r, u[1] + a[1] * r].map(|v| if v.is_finite() { v } else { 0.0 })
+                }
+            },
             ActionMode::Gain => {
                 let gains = [0.5 * (a[0] + 1.0) * cfg.k_max[0], 0.5 * (a[1] + 1.0) * cfg.k_max[1]];
                 let u = self.law.demand(&self.car, gains);
@@ -693,6 +752,13 @@ impl EnvCar {
             let e = self.effectiveness();
             out[at] = scaled(e[0], 1.0);
             out[at + 1] = scaled(e[1], 1.0);
+            at += 2;
+        }
+        if cfg.observe_state {
+            let road = self.car.last().road;
+            out[at] = scaled(x[WHEEL_FRONT] - road[0], 0.01);
+            out[at + 1] = scaled(x[WHEEL_REAR] - road[1], 0.01);
+            out[at + 2] = scaled(road[1] - road[0], 0.05);
         }
     }
 

@@ -24,6 +24,14 @@ pub enum Error {
         /// The allowed values in words.
         allowed: String,
     },
+    /// A numerical method (e.g. the Riccati solver of the `lqr` design) failed on valid input.
+    #[error("{field}: {reason}")]
+    Numerical {
+        /// What was being computed, as the user knows it (e.g. "lqr").
+        field: String,
+        /// What went wrong, in words.
+        reason: String,
+    },
 }
 
 /// Result alias for the crate.
@@ -33,6 +41,11 @@ impl Error {
     /// An [`Error::OutOfRange`] for `field`.
     pub fn range(field: impl Into<String>, value: f64, allowed: impl Into<String>) -> Self {
         Error::OutOfRange { field: field.into(), value, allowed: allowed.into() }
+    }
+
+    /// An [`Error::Numerical`] for `field`.
+    pub fn numerical(field: impl Into<String>, reason: impl Into<String>) -> Self {
+        Error::Numerical { field: field.into(), reason: reason.into() }
     }
 
     /// An [`Error::Invalid`] for `field`.

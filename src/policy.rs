@@ -3,7 +3,8 @@
 //! car's privileged state, answering with the env action for the coming control period.
 //!
 //! * Force mode: `a = u / force_limit` (the car's own limit), clipped to [-1, 1] (the env's saturation), `u` the
-//!   controller's commanded forces (N). Any member of the family.
+//!   controller's commanded forces (N). Any member of the family. `lqr` is designed on the env's
+//!   own reward: its cost weights are the env's reward weights, whatever `config.lqr` says.
 //! * Gain mode: `a = 2 K / k_max − 1`, clipped to [-1, 1], `K` the switching gains the controller
 //!   used for its command; the env's own sliding law then turns them into forces. The controller's
 //!   law must be the env's ([`crate::env::EnvConfig::gain_law`]), so only `smc` (if the env law
@@ -49,17 +50,25 @@ impl std::fmt::Debug for ReferencePolicy {
 impl ReferencePolicy {
     /// `cars` controllers of `config` for an environment `env` (called every control period).
     /// In gain mode `config` must use the env's sliding law (switching gains aside) and be one
-    /// of `smc`, `fosmc`, `rbf_fosmc`.
+    /// of `smc`, `fosmc`, `rbf_fosmc`. An `lqr` config takes the env's reward weights as its cost
+    /// weights (the env's weights win over `config.lqr`'s).
     pub fn new(config: &ControllerConfig, env: &EnvConfig, cars: usize) -> Result<Self> {
+        let mut config = *config;
+        if config.kind == ControllerKind::Lqr {
+            config.lqr = config.lqr.with_reward(&env.reward);
+        }
         config.validate()?;
         let name = CONTROLLER_NAMES[config.kind as usize];
         if env.action_mode == ActionMode::Gain {
-            if matches!(config.kind, ControllerKind::Passive | ControllerKind::RbfFosmcFtc) {
+            if matches!(
+                config.kind,
+                ControllerKind::Passive | ControllerKind::RbfFosmcFtc | ControllerKind::Lqr
+            ) {
                 return Err(Error::invalid(
                     "controller",
                     name,
                     "smc, fosmc or rbf_fosmc in gain mode (the action is a pair of switching \
-                     gains; use action_mode=\"force\" for passive and rbf_fosmc_ftc)",
+                     gains; use action_mode=\"force\" for passive, rbf_fosmc_ftc and lqr)",
                 ));
             }
             let law = env.gain_law;
@@ -74,12 +83,7 @@ impl ReferencePolicy {
         }
         let period = env.control_period();
         let controllers = (0..cars).map(|_| config.build(period)).collect::<Result<Vec<_>>>()?;
-        Ok(ReferencePolicy {
-            config: *config,
-            mode: env.action_mode,
-            controllers,
-            slots: vec![Slot::default(); cars],
-        })
+        Ok(ReferencePolicy { config, mode: env.action_mode, controllers, slots: vec![Slot::default(); cars] })
     }
 
     /// The controllers' configuration.

@@ -227,6 +227,8 @@ pub struct RoadState {
     rear_samples: Option<Arc<[f64]>>,
     rng: Pcg64,
     dt: f64,
+    /// Vehicle speed of the spec, m/s.
+    speed: f64,
     step: usize,
     /// Front heights of the last `history.len()` steps, a ring indexed by step.
     history: Vec<f64>,
@@ -292,6 +294,7 @@ impl RoadState {
             rear_samples,
             rng: Pcg64::seed_from_u64(seed),
             dt,
+            speed,
             step: 0,
             history: vec![0.0; delay_steps + 2],
             delay_steps,
@@ -357,6 +360,12 @@ impl RoadState {
         let newer = self.front_ago(self.delay_steps);
         let older = self.front_ago(self.delay_steps + 1);
         newer + self.delay_frac * (older - newer)
+    }
+
+    /// Vehicle speed of the road's spec, m/s.
+    #[inline]
+    pub fn speed_mps(&self) -> f64 {
+        self.speed
     }
 
     /// Heights `[front, rear]` (m) at the current step.

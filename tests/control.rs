@@ -140,9 +140,13 @@ fn estimator_learns_effectiveness_and_bias() {
 /// commands finite on a rough road.
 #[test]
 fn controllers_are_deterministic_and_reset_cleanly() {
-    for kind in
-        [ControllerKind::Smc, ControllerKind::Fosmc, ControllerKind::RbfFosmc, ControllerKind::RbfFosmcFtc]
-    {
+    for kind in [
+        ControllerKind::Smc,
+        ControllerKind::Fosmc,
+        ControllerKind::RbfFosmc,
+        ControllerKind::RbfFosmcFtc,
+        ControllerKind::Lqr,
+    ] {
         let road = RoadSpec::iso8608("D", 20.0).unwrap();
         let run = |controller: &mut Box<dyn halfcar::control::Controller>| {
             let mut car = Car::new(Params::default(), &road, Fault::default(), 1e-3, 7).unwrap();

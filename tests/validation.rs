@@ -14,7 +14,9 @@ const DT: f64 = 1e-3;
 
 fn field_of(err: &Error) -> &str {
     match err {
-        Error::OutOfRange { field, .. } | Error::Invalid { field, .. } => field,
+        Error::OutOfRange { field, .. } | Error::Invalid { field, .. } | Error::Numerical { field, .. } => {
+            field
+        }
     }
 }
 

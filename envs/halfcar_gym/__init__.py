@@ -20,6 +20,7 @@ from ._core import (
     controller_defaults,
     default_params,
     linearize,
+    lqr_design,
     modes,
     wk_gain,
 )
@@ -42,6 +43,7 @@ __all__ = [
     "controller_defaults",
     "default_params",
     "linearize",
+    "lqr_design",
     "modes",
     "scenarios",
     "simulate",

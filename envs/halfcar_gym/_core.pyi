@@ -245,6 +245,11 @@ def simulate(
     controller_params: Mapping[str, float | str] | None = None,
 ) -> dict[str, Any]: ...
 def controller_defaults(name: str) -> dict[str, float | str]: ...
+def lqr_design(
+    control_period: float,
+    params: Mapping[str, float | str] | None = None,
+    controller_params: Mapping[str, float] | None = None,
+) -> dict[str, Any]: ...
 
 class VecCore:
     """N cars of one environment stepped together in Rust (the engine of the Gymnasium envs)."""
@@ -265,9 +270,12 @@ class VecCore:
         preview: int = 0,
         preview_spacing: float = 0.5,
         observe_fault: bool = False,
+        observe_state: bool = False,
         terminate_on_travel: bool = True,
         k_max: tuple[float, float] | None = None,
         gain_law_params: Mapping[str, float | str] | None = None,
+        residual_on: str | None = None,
+        residual_scale: float = 0.25,
         seed: int = 0,
     ) -> None: ...
     @property

@@ -1,14 +1,50 @@
-"""Registers ``halfcar_gym/HalfCar-v0`` with Gymnasium when :mod:`halfcar_gym` is imported."""
+"""Registers the halfcar_gym environments with Gymnasium when :mod:`halfcar_gym` is imported.
+
+* ``halfcar_gym/HalfCar-v0``: the env with its keyword defaults (force mode, control every 10 ms,
+  1000-step episodes).
+* ``halfcar_gym/HalfCarBench-v0`` and ``halfcar_gym/HalfCarGainBench-v0``: the benchmark setting in force and
+  gain mode, :data:`BENCHMARK_KWARGS` (control every 2 ms, 5 s episodes); docs/api.md says why.
+"""
 
 import gymnasium
 
 ENV_ID = "halfcar_gym/HalfCar-v0"
+BENCHMARK_ENV_ID = "halfcar_gym/HalfCarBench-v0"
+BENCHMARK_GAIN_ENV_ID = "halfcar_gym/HalfCarGainBench-v0"
 
-if ENV_ID not in gymnasium.registry:
-    # No max_episode_steps here: the environment truncates itself (kwarg max_episode_steps), so
-    # make() adds no TimeLimit wrapper; make(..., max_episode_steps=n) still adds one.
-    gymnasium.register(
-        ENV_ID,
-        entry_point="halfcar_gym.envs.half_car:HalfCarEnv",
-        vector_entry_point="halfcar_gym.envs.vector:HalfCarVectorEnv",
-    )
+#: Reward weights of the benchmark: each term normalised by the passive car's RMS on ISO 8608
+#: class B at 60 km/h (body 0.62 m/s², pitch 0.25 rad/s², deflection 5 mm, tire load 830 N), then
+#: weighted 0.3 body, 0.2 pitch, 0.1 per deflection, 0.15 per tire load (the GA/PSO tuning
+#: objective's weights), so the passive car costs about 1 per step and comfort cannot be bought
+#: with road holding. docs/api.md, "Benchmark env", gives the measurements behind the choice.
+BENCHMARK_REWARD_WEIGHTS = {
+    "body_acc": 0.78,
+    "pitch_acc": 3.2,
+    "deflection": 40.0,
+    "tire_load": 2.57,
+    "effort": 0.01,
+}
+
+#: The benchmark's main setting: control every 2 ms, 5 s episodes of 2500 control periods, the
+#: balanced reward above, and no termination at the bump stop (beyond the travel limit the
+#: deflection term costs ≥ 40 per step, ×40 the passive car's whole cost, and an evaluation run
+#: reports travel hits).
+BENCHMARK_KWARGS = {
+    "control_period": 0.002,
+    "max_episode_steps": 2500,
+    "reward_weights": BENCHMARK_REWARD_WEIGHTS,
+    "terminate_on_travel": False,
+}
+
+_ENTRY = "halfcar_gym.envs.half_car:HalfCarEnv"
+_VECTOR_ENTRY = "halfcar_gym.envs.vector:HalfCarVectorEnv"
+
+# No max_episode_steps here: the environment truncates itself (kwarg max_episode_steps), so
+# make() adds no TimeLimit wrapper; make(..., max_episode_steps=n) still adds one.
+for _id, _kwargs in (
+    (ENV_ID, {}),
+    (BENCHMARK_ENV_ID, {**BENCHMARK_KWARGS, "action_mode": "force"}),
+    (BENCHMARK_GAIN_ENV_ID, {**BENCHMARK_KWARGS, "action_mode": "gain"}),
+):
+    if _id not in gymnasium.registry:
+        gymnasium.register(_id, entry_point=_ENTRY, vector_entry_point=_VECTOR_ENTRY, kwargs=_kwargs)

@@ -2,6 +2,15 @@
 
     halfcar-gym paper [--seeds N] [--out DIR] [--retune] [--quick] [--duration S] [--no-figures]
     halfcar-gym evaluate --suite NAME --controllers a,b[,...] [--seeds N] [--baseline NAME] [--csv PATH]
+    halfcar-gym benchmark [--quick] [--suite a,b] [--out DIR] [--periods 0.002,0.01] [--seeds N]
+                          [--agents a,b|all|none] [--policies a,b] [--duration S] [--no-figures]
+    halfcar-gym train --algo {ppo,sac,td3,tqc} --action-mode {force,gain} [--faults {none,curriculum}]
+                      [--exclude-kinds a,b] [--observe {state,sensors}] [--timesteps N] [--seed S]
+                      [--out DIR] [--conf YAML]
+
+``benchmark``: every reference controller, skyhook, the RBF and best constant gain schedulers and
+every shipped agent on the same cars through the native vector env (halfcar_gym.benchmark).
+``train``: a stable-baselines3 agent on the benchmark env (halfcar_gym.training; the ``rl`` extra).
 
 ``paper`` reproduces the paper's Section 4 on our model: Table 2 (SMC, GASMC, FRSMC; healthy,
 improvement against SMC) and Table 3 (NF(SMC) healthy, Fault = SMC under δ = 0.5, PSFTC, FRFTC
@@ -238,9 +247,90 @@ def evaluate_cmd(args: argparse.Namespace) -> int:
     return 0
 
 
+def _csv_list(text: str) -> list[str]:
+    return [x.strip() for x in text.split(",") if x.strip()]
+
+
+def _periods(text: str) -> list[float]:
+    try:
+        out = [float(x) for x in _csv_list(text)]
+    except ValueError:
+        raise argparse.ArgumentTypeError(
+            f"{text!r}: expected comma-separated periods in s (0.002,0.01)"
+        ) from None
+    if not out or any(not (p > 0 and math.isfinite(p)) for p in out):
+        raise argparse.ArgumentTypeError(f"{text!r}: expected control periods > 0 (s)")
+    return out
+
+
+def benchmark_quick_seeds() -> tuple[int, ...]:
+    from .benchmark import QUICK_SEEDS
+
+    return QUICK_SEEDS
+
+
+def benchmark_cmd(args: argparse.Namespace) -> int:
+    from . import benchmark
+
+    t0 = time.perf_counter()
+    suites = _csv_list(args.suite)
+    agents: Any = args.agents
+    if agents not in ("all", "none"):
+        agents = _csv_list(agents)
+    policies = None if args.policies is None else _csv_list(args.policies)
+    result = benchmark.run(
+        suites,
+        periods=args.periods,
+        seeds=None if args.seeds is None else list(range(args.seeds)),
+        duration=args.duration,
+        quick=args.quick,
+        policies=policies,
+        agents=agents,
+        cache_dir=args.out,
+        series=not args.no_figures,
+        progress=not args.no_progress,
+    )
+    benchmark.write(result, args.out, figures=not args.no_figures)
+    print(result.main_tables())
+    print(
+        f"wrote {args.out}/ (benchmark.csv, summary.md, tables{'' if args.no_figures else ', figures'}) "
+        f"in {time.perf_counter() - t0:.1f} s"
+    )
+    return 0
+
+
+#: ``--algo`` choices (halfcar_gym.training.ALGOS; repeated so that --help needs no import).
+TRAIN_ALGOS = ("ppo", "sac", "td3", "tqc")
+
+
+def train_cmd(args: argparse.Namespace, argv: Sequence[str] | None) -> int:
+    from . import training
+
+    result = training.train(
+        args.algo,
+        args.action_mode,
+        faults=args.faults,
+        exclude_kinds=_csv_list(args.exclude_kinds or ""),
+        observe=args.observe,
+        timesteps=args.timesteps,
+        seed=args.seed,
+        out=args.out,
+        conf=args.conf,
+        progress=not args.no_progress,
+        command=" ".join(["halfcar-gym", *(sys.argv[1:] if argv is None else argv)]),
+    )
+    print(
+        f"trained {args.algo} ({args.action_mode} mode, faults {args.faults}) for "
+        f"{result.meta.get('timesteps')} steps in {result.meta.get('wall_time_s')} s wall time; "
+        f"wrote {result.out}/"
+    )
+    return 0
+
+
 def main(argv: Sequence[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(prog="halfcar-gym", description=__doc__,
-                                 formatter_class=argparse.RawDescriptionHelpFormatter)  # fmt: skip
+    ap = argparse.ArgumentParser(
+        prog="halfcar-gym", description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
     sub = ap.add_subparsers(dest="cmd", required=True)
     p = sub.add_parser("paper", help="reproduce the paper's Tables 2 and 3 and Figs. 6-19")
     p.add_argument("--seeds", type=int, default=10, help="road seeds 0..N-1 (default 10)")
@@ -249,9 +339,13 @@ def main(argv: Sequence[str] | None = None) -> int:
     p.add_argument("--quick", action="store_true", help="5 s runs instead of the suites' 10 s")
     p.add_argument("--duration", type=float, default=None, help="s per run (overrides --quick)")
     p.add_argument("--control-period", type=float, default=None, help="s (default: every 1 ms plant step)")
-    p.add_argument("--controller-params", type=json.loads, default=None,
-                   help='JSON overrides for every controller, e.g. \'{"damper_cancel": 1}\' '
-                        "(add --retune to tune GASMC/PSFTC under them too)")  # fmt: skip
+    p.add_argument(
+        "--controller-params",
+        type=json.loads,
+        default=None,
+        help="JSON overrides for every controller, e.g. '{\"damper_cancel\": 1}' "
+        "(add --retune to tune GASMC/PSFTC under them too)",
+    )
     p.add_argument("--no-figures", action="store_true", help="tables only")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     e = sub.add_parser("evaluate", help="controllers on a scenario suite: mean ± 95 %% CI table")
@@ -263,13 +357,105 @@ def main(argv: Sequence[str] | None = None) -> int:
     e.add_argument("--baseline", default=None, help="one of --controllers")
     e.add_argument("--control-period", type=float, default=None, help="s (default: every plant step)")
     e.add_argument("--csv", default=None, help="also write the tidy rows as CSV")
+    b = sub.add_parser(
+        "benchmark",
+        help="every controller, baseline and shipped agent on the same cars: tables, CSV, figures",
+        description="Every reference controller (passive, skyhook, lqr, smc, fosmc, rbf_fosmc, "
+        "rbf_fosmc_ftc, gasmc, psftc), the gain-mode RBF scheduler and best constant gains, and every "
+        "shipped agent, on the same cars, roads and faults through the native vector env "
+        "(halfcar_gym/HalfCarBench-v0, HalfCarGainBench-v0), so every one has the same episode cost. Writes "
+        "benchmark.csv, a Markdown table per period × suite, summary.md and PNG figures to --out; "
+        "prints the tables of the main (first) period. See halfcar_gym.benchmark.",
+    )
+    b.add_argument(
+        "--quick",
+        action="store_true",
+        help=f"reduced setting (about a minute): seeds {', '.join(map(str, benchmark_quick_seeds()))} "
+        "instead of the suites' own, 5 s runs instead of 10 s, and one scenario per fault kind "
+        "in random-faults (6 of 24, the earliest onsets); same policies and periods",
+    )
+    b.add_argument(
+        "--suite",
+        default="paper-healthy,paper-fault,random-faults",
+        help="comma-separated suite names (default: paper-healthy,paper-fault,random-faults)",
+    )
+    b.add_argument("--out", default="benchmark-results", help="output directory (default benchmark-results)")
+    b.add_argument(
+        "--periods",
+        type=_periods,
+        default=[0.002, 0.01],
+        help="comma-separated control periods in s, the first the main one (default 0.002,0.01)",
+    )
+    b.add_argument(
+        "--seeds", type=int, default=None, help="seeds 0..N-1 for every suite (default: the suites')"
+    )
+    b.add_argument("--duration", type=float, default=None, help="s per run (default 10; --quick 5)")
+    b.add_argument(
+        "--agents",
+        default="all",
+        help="comma-separated shipped agent names or run folders, 'all' (default) or 'none'",
+    )
+    b.add_argument(
+        "--policies",
+        default=None,
+        help="comma-separated non-agent policies (default all: passive, skyhook, lqr, smc, fosmc, "
+        "rbf_fosmc, rbf_fosmc_ftc, gasmc, psftc, rbf_gain, const_gain)",
+    )
+    b.add_argument("--no-figures", action="store_true", help="tables and CSV only")
+    b.add_argument("--no-progress", action="store_true", help="no progress bar")
+    t = sub.add_parser(
+        "train",
+        help="train a stable-baselines3 agent on the benchmark env (needs the rl extra)",
+        description="Train an agent with halfcar_gym.training.train: hyper-parameters from "
+        "agents/hyperparams/<algo>.yml (RL Zoo format), model.zip, vecnormalize.pkl, meta.json "
+        "and evaluations.npz written to --out.",
+    )
+    t.add_argument("--algo", required=True, choices=TRAIN_ALGOS, help="algorithm")
+    t.add_argument(
+        "--action-mode", default="force", choices=("force", "gain"), help="env action mode (default force)"
+    )
+    t.add_argument(
+        "--faults",
+        default="none",
+        choices=("none", "curriculum"),
+        help="healthy, or random faults whose severity rises 0 -> 1 over the first half (default none)",
+    )
+    t.add_argument(
+        "--exclude-kinds", default="", help="comma-separated fault kinds the curriculum never draws"
+    )
+    t.add_argument(
+        "--observe", default="state", choices=("state", "sensors"), help="observation (default state)"
+    )
+    t.add_argument("--timesteps", type=int, default=None, help="env steps (default: the YAML's n_timesteps)")
+    t.add_argument("--seed", type=int, default=0, help="training seed (default 0)")
+    t.add_argument(
+        "--out", default=None, help="output directory (default runs/<algo>-<mode>-<faults>-s<seed>)"
+    )
+    t.add_argument("--conf", default=None, help="RL Zoo YAML (default agents/hyperparams/<algo>.yml)")
+    t.add_argument("--no-progress", action="store_true", help="no progress bar")
     args = ap.parse_args(argv)
     if getattr(args, "seeds", None) is not None and args.seeds < 1:
         ap.error(f"--seeds {args.seeds}: expected >= 1")
+    if getattr(args, "duration", None) is not None and not args.duration > 0:
+        ap.error(f"--duration {args.duration}: expected > 0")
+    if args.cmd == "train" and args.timesteps is not None and args.timesteps < 1:
+        ap.error(f"--timesteps {args.timesteps}: expected >= 1")
+    commands = {
+        "paper": lambda: paper(args),
+        "evaluate": lambda: evaluate_cmd(args),
+        "benchmark": lambda: benchmark_cmd(args),
+        "train": lambda: train_cmd(args, argv),
+    }
     try:
-        return paper(args) if args.cmd == "paper" else evaluate_cmd(args)
+        return commands[args.cmd]()
     except ValueError as err:
         print(f"halfcar-gym: error: {err}", file=sys.stderr)
+        return 2
+    except ImportError as err:
+        print(
+            f"halfcar-gym: error: {err} (install the extras: pip install 'halfcar-gym[rl,bench]')",
+            file=sys.stderr,
+        )
         return 2
 
 

@@ -15,10 +15,24 @@ Policies (``policies`` is a list of specs, or a mapping label → spec):
 
 Named controllers (the first two kinds) run through :func:`halfcar_gym.simulate` (one car per
 scenario × seed, GIL released, a thread per core); ``predict`` policies run on the native vector
-env, one car per seed, one batch per scenario, with ``terminate_on_travel=False`` so every run
-lasts the scenario's duration. For vector-env runs ``body_acc_wk`` is NaN (the Wk filter is
-only in ``simulate``) and ``travel_hits``/``peak_force`` are sampled every control period
-instead of every plant step.
+env (:func:`run_env`), one car per seed, one batch per scenario (the batches of one policy
+stepped in lock step, a shared ``predict`` object asked once per step for all of them), with
+``terminate_on_travel=False`` so every run lasts the scenario's duration. For vector-env runs
+``body_acc_wk`` is NaN (the Wk filter is only in ``simulate``), ``travel_hits``/``peak_force``
+are sampled every control period instead of every plant step, and one more metric is collected:
+``cost``, the episode cost, the mean over the episode's control periods of −reward (the env's
+own reward; no termination penalty since the travel limit does not end the episode). Named
+controller runs have ``cost`` = NaN when a table mixes both kinds.
+
+The env of a ``predict`` policy (:func:`env_settings`): the policy's own ``env_kwargs`` if it
+has that attribute (a dict, e.g. a shipped agent's: ``action_mode``, ``control_period``,
+``observe``, ``observe_fault``, ``preview``, ``reward_weights``, ...), then ``env_overrides``
+(e.g. ``{"action_mode": "gain"}`` for ``lambda env: RbfGainScheduler(env)``), then the
+scenario's road, faults, params, ``dt`` and episode length, domain randomisation off. The control
+period is the policy's ``env_kwargs["control_period"]`` if it has one (the scenario's duration
+must then be a multiple of it), else ``env_control_period``; the env id the policy's ``env_id``
+if it has one and it is registered, else the benchmark env (``_registration.BENCHMARK_ENV_ID``);
+the kwargs above override the registered ones, so any halfcar_gym id gives the same env.
 
 Statistics, per policy, scenario and metric over the seeds (``n`` runs): mean, sample standard
 deviation, the 95 % confidence interval of the mean with Student's t (``t_{0.975, n-1} s/√n``),
@@ -47,13 +61,16 @@ from ._core import CONTROLLER_NAMES, INDICATORS, default_params
 from .scenarios import Scenario, Suite, load
 
 __all__ = [
+    "ENV_METRICS",
     "METRICS",
     "Table",
     "ci95",
+    "env_settings",
     "evaluate",
     "merge",
     "paired_improvement",
     "resolve",
+    "run_env",
     "run_named",
     "t_quantile",
 ]
@@ -63,8 +80,12 @@ __all__ = [
 #: delivered force (N, larger axle).
 METRICS: tuple[str, ...] = (*INDICATORS, "body_acc_wk", "travel_hits", "peak_force")
 
+#: Metrics of vector-env (``predict``) runs: :data:`METRICS` plus ``cost``, the mean over the
+#: episode's control periods of −reward (NaN for ``simulate`` runs).
+ENV_METRICS: tuple[str, ...] = (*METRICS, "cost")
+
 #: Metrics for which the improvement % is computed (the rest are counts or peaks).
-IMPROVABLE: tuple[str, ...] = (*INDICATORS, "body_acc_wk")
+IMPROVABLE: tuple[str, ...] = (*INDICATORS, "body_acc_wk", "cost")
 
 
 # ---- statistics ----------------------------------------------------------------------------------
@@ -260,58 +281,221 @@ def run_named(
         return list(pool.map(one, jobs, chunksize=max(1, len(jobs) // (8 * workers))))
 
 
-def _run_predict(
-    spec: Any, sc: Scenario, seeds: Sequence[int], control_period: float, duration: float | None
-) -> list[dict[str, float]]:
-    """One vector-env batch: car i on seed ``seeds[i]``, driven by ``spec`` for one episode."""
+def env_settings(
+    spec: Any,
+    sc: Scenario,
+    *,
+    control_period: float = 0.01,
+    duration: float | None = None,
+    env_overrides: Mapping[str, Any] | None = None,
+    env_id: str | None = None,
+) -> tuple[str, dict[str, Any]]:
+    """``(env_id, make_vec kwargs)`` of the env ``spec`` (a ``predict`` object or a factory) is
+    evaluated on for scenario ``sc``: ``spec.env_kwargs`` (if it has them) < ``env_overrides`` <
+    the scenario's road, faults, params, ``dt`` and episode length (``duration`` default the
+    scenario's), ``terminate_on_travel=False`` and ``randomisation=None`` unless overridden. The
+    control period is ``env_overrides["control_period"]``, else the policy's, else
+    ``control_period``. Raises ValueError if the duration is not a multiple of it."""
+    own = getattr(spec, "env_kwargs", None)
+    own = dict(own) if isinstance(own, Mapping) else {}
+    over = dict(env_overrides or {})
+    cp = float(over.get("control_period", own.get("control_period", control_period)))
+    dur = sc.duration if duration is None else duration
+    kw: dict[str, Any] = {k: v for k, v in own.items() if k != "render_mode"}
+    kw.update(over)
+    try:
+        kw.update(replace(sc, duration=dur).env_kwargs(cp))
+    except ValueError as e:
+        raise ValueError(f"policy {_label(spec, 0)!r} on scenario {sc.name!r}: {e}") from e
+    for key, default in (("terminate_on_travel", False), ("randomisation", None)):
+        if key not in over:
+            kw[key] = default
+    from . import _registration
+
+    default_id = getattr(_registration, "BENCHMARK_ENV_ID", _registration.ENV_ID)
+    if env_id is None:
+        import gymnasium
+
+        env_id = getattr(spec, "env_id", None)
+        if env_id not in gymnasium.registry:  # e.g. a run saved under an id since renamed
+            env_id = default_id
+    return env_id, kw
+
+
+def _reset(env: Any, seeds: Sequence[int]) -> Any:
+    """Reset the vector env so that car i starts on ``seeds[i]``."""
+    n = len(seeds)
+    seeds = [int(s) for s in seeds]
+    if seeds == list(range(seeds[0], seeds[0] + n)):
+        return env.reset(seed=seeds[0])[0]
+    if any(s < i for i, s in enumerate(seeds)):  # car i must get seed seeds[i] = (reset seed) + i
+        raise ValueError(f"seeds = {seeds}: non-consecutive seeds need seeds[i] >= i")
+    obs = None
+    for i, s in enumerate(seeds):
+        mask = np.zeros(n, dtype=bool)
+        mask[i] = True
+        obs, _ = env.reset(seed=s - i, options={"reset_mask": mask})
+    return obs
+
+
+class _Batch:
+    """One vector env (one scenario, a car per seed) and its per-car accumulators. A car's
+    metrics are those of its first episode (a car that diverges early autoresets; the rest of
+    its steps are ignored)."""
+
+    def __init__(self, env: Any, obs: Any, n: int, limit: float, record: Sequence[str]):
+        self.env, self.obs, self.n, self.limit = env, obs, n, limit
+        self.cost_sum = np.zeros(n)
+        self.count = np.zeros(n)
+        self.done = np.zeros(n, dtype=bool)
+        self.rms = np.full((n, len(INDICATORS)), math.nan)
+        self.peak = np.zeros(n)
+        self.hits = np.zeros(n)
+        self.starts = np.ones(n, dtype=bool)
+        self.record = tuple(record)
+        self.series: dict[str, list[np.ndarray]] = {k: [] for k in ("t", *self.record)}
+
+    def step(self, actions: Any) -> None:
+        obs, reward, term, trunc, info = self.env.step(actions)
+        ended = np.logical_or(term, trunc)
+        live = None if not self.done.any() else ~self.done
+        reward = np.asarray(reward, dtype=float)
+        force = np.abs(info["force"]).max(axis=1)
+        over = (np.abs(info["defl_front"]) > self.limit).astype(float)
+        over += np.abs(info["defl_rear"]) > self.limit
+        if live is None:  # every car still in its first episode (the usual case)
+            self.cost_sum -= reward
+            self.count += 1
+            np.maximum(self.peak, force, out=self.peak)
+            self.hits += over
+        else:
+            self.cost_sum[live] -= reward[live]
+            self.count[live] += 1
+            self.peak[live] = np.maximum(self.peak[live], force[live])
+            self.hits[live] += over[live]
+            ended &= live
+        if ended.any():
+            self.rms[ended] = np.asarray(info["episode_rms"], dtype=float)[ended]
+            self.done |= ended
+        self.starts = np.logical_or(term, trunc)
+        self.obs = obs
+        if self.record:
+            self.series["t"].append(np.asarray(info["t"], dtype=float).copy())
+            for k in self.record:
+                self.series[k].append(np.asarray(info[k], dtype=float).copy())
+
+    def results(self) -> list[dict[str, Any]]:
+        out = []
+        for i in range(self.n):
+            m: dict[str, Any] = {k: float(self.rms[i, j]) for j, k in enumerate(INDICATORS)}
+            m.update(
+                body_acc_wk=math.nan,
+                travel_hits=float(self.hits[i]),
+                peak_force=float(self.peak[i]),
+                cost=float(self.cost_sum[i] / self.count[i]) if self.count[i] else math.nan,
+            )
+            if self.record:
+                m["series"] = {k: np.array([v[i] for v in vs]) for k, vs in self.series.items()}
+            out.append(m)
+        return out
+
+
+def run_env(
+    spec: Any,
+    jobs: Sequence[tuple[Scenario, Sequence[int]]],
+    *,
+    control_period: float = 0.01,
+    duration: float | None = None,
+    env_overrides: Mapping[str, Any] | None = None,
+    env_id: str | None = None,
+    record: Sequence[str] = (),
+) -> list[list[dict[str, Any]]]:
+    """Metrics (keys :data:`ENV_METRICS`) of ``spec`` driving the native vector env: for each
+    ``(scenario, seeds)`` job one batch with car i on ``seeds[i]`` for one episode; returns one
+    list of per-seed dicts per job. The env is :func:`env_settings`'s. Batches of equal episode
+    length run in lock step: a ``predict`` object is asked once per step for all their cars
+    (observations concatenated), a factory ``env -> policy`` builds one policy per batch.
+    ``record``: info keys (e.g. ``"body_acc"``) whose per-step values are returned under
+    ``"series"`` (with ``"t"``), arrays of one value per control period."""
     import gymnasium as gym
 
-    from ._registration import ENV_ID
-
-    dur = sc.duration if duration is None else duration
-    sc_run = replace(sc, duration=dur)
-    kw = sc_run.env_kwargs(control_period, terminate_on_travel=False)
-    n = len(seeds)
-    env = gym.make_vec(ENV_ID, num_envs=n, vectorization_mode="vector_entry_point", **kw)
+    shared = hasattr(spec, "predict")
+    batches: list[_Batch] = []
+    steps: list[int] = []
     try:
-        seeds = [int(s) for s in seeds]
-        if seeds == list(range(seeds[0], seeds[0] + n)):
-            obs, _ = env.reset(seed=seeds[0])
-        else:  # car i must get seed seeds[i] = (reset seed) + i
-            if any(s < i for i, s in enumerate(seeds)):
-                raise ValueError(f"seeds = {seeds}: non-consecutive seeds need seeds[i] >= i")
-            obs = None
-            for i, s in enumerate(seeds):
-                mask = np.zeros(n, dtype=bool)
-                mask[i] = True
-                obs, _ = env.reset(seed=s - i, options={"reset_mask": mask})
-        policy = spec if hasattr(spec, "predict") else spec(env)
-        limit = float({**default_params(), **dict(sc.params)}["travel_limit"])
-        peak = np.zeros(n)
-        hits = np.zeros(n)
-        steps = kw["max_episode_steps"]
-        state = None
-        starts = np.ones(n, dtype=bool)
-        info: dict[str, Any] = {}
-        for _ in range(steps):
-            actions, state = policy.predict(obs, state=state, episode_start=starts, deterministic=True)
-            obs, _, term, trunc, info = env.step(actions)
-            starts = term | trunc
-            peak = np.maximum(peak, np.abs(info["force"]).max(axis=1))
-            hits += (np.abs(info["defl_front"]) > limit).astype(float)
-            hits += (np.abs(info["defl_rear"]) > limit).astype(float)
-        rms = info["episode_rms"]
-        return [
-            {
-                **{k: float(rms[i, j]) for j, k in enumerate(INDICATORS)},
-                "body_acc_wk": math.nan,
-                "travel_hits": float(hits[i]),
-                "peak_force": float(peak[i]),
-            }
-            for i in range(n)
-        ]
+        for sc, seeds in jobs:
+            eid, kw = env_settings(
+                spec,
+                sc,
+                control_period=control_period,
+                duration=duration,
+                env_overrides=env_overrides,
+                env_id=env_id,
+            )
+            n = len(seeds)
+            if n < 1:
+                raise ValueError(f"scenario {sc.name!r}: expected at least one seed")
+            env = gym.make_vec(eid, num_envs=n, vectorization_mode="vector_entry_point", **kw)
+            limit = float(
+                {**default_params(), **dict(sc.params), **dict(kw.get("params") or {})}["travel_limit"]
+            )
+            batches.append(_Batch(env, None, n, limit, record))
+            batches[-1].obs = _reset(env, seeds)
+            steps.append(int(kw["max_episode_steps"]))
+        for length in sorted(set(steps)):
+            group = [b for b, s in zip(batches, steps, strict=True) if s == length]
+            if shared:
+                _lockstep_shared(spec, group, length)
+            else:
+                _lockstep_factory(spec, group, length)
+        return [b.results() for b in batches]
     finally:
-        env.close()
+        for b in batches:
+            b.env.close()
+
+
+def _lockstep_shared(policy: Any, group: list[_Batch], length: int) -> None:
+    offsets = np.cumsum([0] + [b.n for b in group])
+    state = None
+    for _ in range(length):
+        obs = np.concatenate([np.asarray(b.obs) for b in group]) if len(group) > 1 else group[0].obs
+        starts = np.concatenate([b.starts for b in group])
+        actions, state = policy.predict(obs, state=state, episode_start=starts, deterministic=True)
+        actions = np.asarray(actions)
+        for b, lo, hi in zip(group, offsets[:-1], offsets[1:], strict=True):
+            b.step(actions[lo:hi])
+
+
+def _lockstep_factory(factory: Any, group: list[_Batch], length: int) -> None:
+    policies = [factory(b.env) for b in group]
+    try:
+        states: list[Any] = [None] * len(group)
+        for _ in range(length):
+            for k, (b, pol) in enumerate(zip(group, policies, strict=True)):
+                actions, states[k] = pol.predict(
+                    b.obs, state=states[k], episode_start=b.starts, deterministic=True
+                )
+                b.step(actions)
+    finally:
+        for pol in policies:
+            close = getattr(pol, "close", None)
+            if callable(close):
+                close()
+
+
+def _run_predict(
+    spec: Any,
+    sc: Scenario,
+    seeds: Sequence[int],
+    control_period: float,
+    duration: float | None,
+    env_overrides: Mapping[str, Any] | None = None,
+) -> list[dict[str, float]]:
+    """One vector-env batch: car i on seed ``seeds[i]``, driven by ``spec`` for one episode
+    (:func:`run_env` of one job)."""
+    return run_env(
+        spec, [(sc, seeds)], control_period=control_period, duration=duration, env_overrides=env_overrides
+    )[0]
 
 
 # ---- table ---------------------------------------------------------------------------------------
@@ -401,7 +585,7 @@ class Table:
         self,
         *,
         scenario: str | None = None,
-        metrics: Sequence[str] = METRICS,
+        metrics: Sequence[str] | None = None,
         improvement: bool = True,
         paper: Mapping[str, Mapping[str, float]] | None = None,
         labels: Mapping[str, str] | None = None,
@@ -410,8 +594,12 @@ class Table:
         half-width`` and (if a baseline is set and ``improvement``) the paired improvement % ± its
         95 % CI half-width.
         ``paper`` (policy → metric → value) adds a "paper" column after each policy it names;
-        ``labels`` renames policy columns. ``scenario`` default: the pooled or only scenario."""
+        ``labels`` renames policy columns. ``scenario`` default: the pooled or only scenario.
+        ``metrics`` default: :data:`METRICS`, plus ``cost`` if the table has it."""
         labels = dict(labels or {})
+        if metrics is None:
+            have = {r["metric"] for r in self.rows}
+            metrics = [m for m in ENV_METRICS if m in have] or list(METRICS)
         header = ["metric"]
         for p in self.policies:
             header.append(labels.get(p, p))
@@ -482,6 +670,7 @@ def evaluate(
     duration: float | None = None,
     control_period: float | None = None,
     env_control_period: float = 0.01,
+    env_overrides: Mapping[str, Any] | None = None,
     workers: int | None = None,
     progress: Callable[[int], None] | None = None,
 ) -> Table:
@@ -495,7 +684,10 @@ def evaluate(
         duration: override of the scenarios' duration, s.
         control_period: control period of the named controllers in ``simulate`` (default: every
             plant step, as in docs/results.md).
-        env_control_period: control period of the vector env for ``predict`` policies, s.
+        env_control_period: control period of the vector env for ``predict`` policies, s (a
+            policy's own ``env_kwargs["control_period"]`` wins).
+        env_overrides: env kwargs for every ``predict`` policy (e.g. ``{"action_mode": "gain"}``),
+            on top of the policy's ``env_kwargs``; see :func:`env_settings`.
         workers: threads for ``simulate`` (default: all cores).
         progress: called with the number of runs just finished (e.g. a tqdm ``update``).
     """
@@ -526,12 +718,19 @@ def evaluate(
             if progress:
                 progress(len(jobs))
         else:
-            for sc in scenarios:
-                ss = seed_list or list(sc.seeds)
-                for s, m in zip(ss, _run_predict(pol, sc, ss, env_control_period, duration), strict=True):
+            env_jobs = [(sc, seed_list or list(sc.seeds)) for sc in scenarios]
+            results = run_env(
+                pol,
+                env_jobs,
+                control_period=env_control_period,
+                duration=duration,
+                env_overrides=env_overrides,
+            )
+            for (sc, ss), ms in zip(env_jobs, results, strict=True):
+                for s, m in zip(ss, ms, strict=True):
                     runs.append({"policy": label, "scenario": sc.name, "seed": s, **m})
-                if progress:
-                    progress(len(ss))
+            if progress:
+                progress(sum(len(ss) for _, ss in env_jobs))
     rows = _aggregate(runs, labels, [sc.name for sc in scenarios], suite_name, baseline)
     return Table(rows=rows, runs=runs, policies=labels, baseline=baseline)
 
@@ -539,6 +738,7 @@ def evaluate(
 def _aggregate(
     runs: list[dict[str, Any]], labels: list[str], scenario_names: list[str], suite: str, baseline: str | None
 ) -> list[dict[str, Any]]:
+    metrics = ENV_METRICS if any("cost" in r for r in runs) else METRICS
     groups = list(scenario_names) + (["*"] if len(scenario_names) > 1 else [])
     by: dict[tuple[str, str], list[dict[str, Any]]] = {}
     for r in runs:
@@ -554,15 +754,17 @@ def _aggregate(
                 if baseline
                 else []
             )
-            for m in METRICS:
-                mean, half, std = ci95(r[m] for r in mine)
+            for m in metrics:
+                mean, half, std = ci95(r.get(m, math.nan) for r in mine)
                 imp, imp_half = math.nan, math.nan
                 if baseline and m in IMPROVABLE:
                     if [(r["scenario"], r["seed"]) for r in mine] != [
                         (r["scenario"], r["seed"]) for r in base
                     ]:
                         raise ValueError(f"policy {label!r}: seeds differ from the baseline's, cannot pair")
-                    imp, imp_half = paired_improvement([r[m] for r in mine], [r[m] for r in base])
+                    imp, imp_half = paired_improvement(
+                        [r.get(m, math.nan) for r in mine], [r.get(m, math.nan) for r in base]
+                    )
                 rows.append(
                     {
                         "policy": label,

@@ -19,6 +19,12 @@ A controller is reset whenever its car starts a new episode (reset or autoreset)
 env itself (``episode_start`` is accepted and not needed). Call ``predict`` once per step, with
 the observation the env just returned: asking twice before stepping returns the same actions.
 A car whose episode has just ended (its next step is an autoreset) gets zeros.
+
+Two simple baselines read only the observation (no env needed, any number of cars):
+:class:`SkyhookPolicy` (force mode: skyhook dampers at the two body corners) and
+:class:`ConstantGainPolicy` (gain mode: the same switching gains all the time). Both carry
+``env_kwargs = {"action_mode": ...}`` so :func:`halfcar_gym.evaluate.evaluate` builds the env in
+their mode.
 """
 
 from __future__ import annotations
@@ -28,10 +34,11 @@ from typing import Any
 
 import numpy as np
 
+from ._core import default_params
 from .envs._engine import Engine
 from .envs.half_car import HalfCarEnv
 
-__all__ = ["RbfGainScheduler", "ReferencePolicy"]
+__all__ = ["ConstantGainPolicy", "RbfGainScheduler", "ReferencePolicy", "SkyhookPolicy"]
 
 
 def _engine_of(env: Any) -> tuple[Engine, bool]:
@@ -138,3 +145,110 @@ class RbfGainScheduler(ReferencePolicy):
                 "force mode)"
             )
         super().__init__(env, "rbf_fosmc", params)
+
+
+#: Observation scales of heave velocity (m/s) and pitch rate (rad/s), entries 0 and 1 of every
+#: halfcar_gym observation.
+_RATE_SCALE = 0.2
+
+
+class SkyhookPolicy:
+    """Skyhook damping from the observation alone, for a force-mode env (any observation layout
+    of halfcar_gym: it reads entries 0 and 1).
+
+    The body corner velocities ``ż_front = ż − a φ̇`` and ``ż_rear = ż + b φ̇`` come from the
+    heave velocity ``ż = 0.2 obs[0]`` (m/s) and the pitch rate ``φ̇ = 0.2 obs[1]`` (rad/s); each
+    actuator pushes against its corner's absolute velocity, ``u_i = −c_sky ż_i`` (N), and the
+    action is ``u / force_limit`` clipped to [-1, 1]. ``a``, ``b`` and ``force_limit`` come from
+    :func:`halfcar_gym.default_params` with ``params`` overrides.
+
+    Default ``c_sky`` (N·s/m): the smallest mean episode cost (mean −reward per control period) of
+    a grid on the benchmark env (``halfcar_gym/HalfCarBench-v0``: control every 2 ms, 5 s, ISO 8608
+    class B at 60 km/h, healthy) over seeds 900..903 (disjoint from the benchmark's suite seeds);
+    ``c_sky = 0`` is the passive car. The cost is flat from 4000 to 6000::
+
+        .venv/bin/python -c "from halfcar_gym.benchmark import skyhook_grid; skyhook_grid()"
+        c_sky         0    500   1000   1500   2000   3000   4000   5000   6000   8000
+        cost     0.5045 0.4791 0.4648 0.4561 0.4506 0.4448 0.4426 0.4421 0.4425 0.4450
+        body_acc 0.6310 0.6132 0.6027 0.5962 0.5918 0.5869 0.5846 0.5835 0.5831 0.5832
+
+    Skyhook only adds damping to the body's absolute motion and cannot remove what the passive
+    damper transmits from the wheels: at its best here it lowers body acceleration by 8 % and the
+    cost by 12 % against passive.
+
+    Args:
+        c_sky: skyhook damping per corner, N·s/m (>= 0).
+        params: overrides of ``default_params()`` (``a``, ``b``, ``force_limit``).
+    """
+
+    DEFAULT_C_SKY = 5000.0
+
+    def __init__(self, c_sky: float = DEFAULT_C_SKY, params: Mapping[str, Any] | None = None):
+        c = float(c_sky)
+        if not np.isfinite(c) or c < 0:
+            raise ValueError(f"c_sky = {c_sky!r}: expected a finite number >= 0 (N·s/m)")
+        p = {**default_params(), **dict(params or {})}
+        self.c_sky = c
+        self.a, self.b, self.force_limit = float(p["a"]), float(p["b"]), float(p["force_limit"])
+        self.name = "skyhook"
+
+    @property
+    def env_kwargs(self) -> dict[str, Any]:
+        """``{"action_mode": "force"}``: what :func:`halfcar_gym.evaluate.evaluate` builds the env with."""
+        return {"action_mode": "force"}
+
+    def predict(
+        self,
+        observation: np.ndarray,
+        state: Any = None,
+        episode_start: np.ndarray | None = None,
+        deterministic: bool = True,
+    ) -> tuple[np.ndarray, Any]:
+        """float32 actions ``(..., 2)`` for observations ``(..., D)`` and ``state`` unchanged."""
+        obs = np.asarray(observation, dtype=np.float64)
+        if obs.ndim < 1 or obs.shape[-1] < 2:
+            raise ValueError(f"observation shape {obs.shape}: expected (..., D) with D >= 2")
+        heave = _RATE_SCALE * obs[..., 0]
+        pitch = _RATE_SCALE * obs[..., 1]
+        corners = np.stack([heave - self.a * pitch, heave + self.b * pitch], axis=-1)
+        actions = np.clip(-self.c_sky * corners / self.force_limit, -1.0, 1.0)
+        return actions.astype(np.float32), state
+
+    def __repr__(self) -> str:
+        return f"SkyhookPolicy(c_sky={self.c_sky:g})"
+
+
+class ConstantGainPolicy:
+    """The same gain-mode action ``(a_heave, a_pitch)`` in [-1, 1]² for every car and step: the
+    switching gains ``k = (a + 1)/2 · k_max`` of the env's sliding law held constant.
+
+    Raises ValueError unless ``gains`` is two finite numbers in [-1, 1]."""
+
+    def __init__(self, gains: tuple[float, float] = (0.0, 0.0)):
+        g = np.asarray(gains, dtype=np.float64)
+        if g.shape != (2,) or not np.all(np.isfinite(g)) or np.any(np.abs(g) > 1.0):
+            raise ValueError(f"gains = {gains!r}: expected two numbers (heave, pitch) in [-1, 1]")
+        self.gains = (float(g[0]), float(g[1]))
+        self._action = g.astype(np.float32)
+        self.name = f"const_gain({self.gains[0]:+.2f}, {self.gains[1]:+.2f})"
+
+    @property
+    def env_kwargs(self) -> dict[str, Any]:
+        """``{"action_mode": "gain"}``: what :func:`halfcar_gym.evaluate.evaluate` builds the env with."""
+        return {"action_mode": "gain"}
+
+    def predict(
+        self,
+        observation: np.ndarray,
+        state: Any = None,
+        episode_start: np.ndarray | None = None,
+        deterministic: bool = True,
+    ) -> tuple[np.ndarray, Any]:
+        """float32 actions: ``(2,)`` for one observation ``(D,)``, ``(N, 2)`` for ``(N, D)``."""
+        obs = np.asarray(observation)
+        if obs.ndim <= 1:
+            return self._action.copy(), state
+        return np.tile(self._action, (*obs.shape[:-1], 1)), state
+
+    def __repr__(self) -> str:
+        return f"ConstantGainPolicy(gains=({self.gains[0]:g}, {self.gains[1]:g}))"

@@ -54,7 +54,8 @@ def simulate(
 
     Args:
         controller: a name of ``CONTROLLER_NAMES`` (``passive``, ``smc``, ``fosmc``,
-            ``rbf_fosmc``, ``rbf_fosmc_ftc``), or a callable mapping the state (numpy array of 8:
+            ``rbf_fosmc``, ``rbf_fosmc_ftc``, and the privileged ``lqr`` yardstick, which reads the
+            full state and the road heights), or a callable mapping the state (numpy array of 8:
             ``STATE_NAMES``) to the commanded forces ``(front, rear)`` in N.
         duration: simulated time, s.
         dt: plant (RK4) step, s.

@@ -1,6 +1,8 @@
 //! The reference controllers of the paper as one family behind the [`Controller`] trait:
-//! `passive`, `smc`, `fosmc`, `rbf_fosmc` (the paper's FRSMC) and `rbf_fosmc_ftc` (FRFTC).
+//! `passive`, `smc`, `fosmc`, `rbf_fosmc` (the paper's FRSMC) and `rbf_fosmc_ftc` (FRFTC), and the
+//! `lqr` yardstick (privileged: full state and road heights; [`super::lqr`]).
 use super::ftc::{EffectivenessEstimator, FtcParams};
+use super::lqr::{Lqr, LqrParams};
 use super::rbf::{RbfGain, RbfParams};
 use super::sliding::{SlidingModeLaw, SlidingParams};
 use crate::car::Car;
@@ -39,10 +41,12 @@ pub enum ControllerKind {
     RbfFosmc,
     /// RBF-FOSMC with online effectiveness/bias estimation and command rescaling (FRFTC).
     RbfFosmcFtc,
+    /// Discrete-time LQR on the env's reward, privileged (full state and road heights).
+    Lqr,
 }
 
 /// Names, in the order of [`ControllerKind`].
-pub const CONTROLLER_NAMES: [&str; 5] = ["passive", "smc", "fosmc", "rbf_fosmc", "rbf_fosmc_ftc"];
+pub const CONTROLLER_NAMES: [&str; 6] = ["passive", "smc", "fosmc", "rbf_fosmc", "rbf_fosmc_ftc", "lqr"];
 
 impl ControllerKind {
     /// Parse a name of [`CONTROLLER_NAMES`].
@@ -53,6 +57,7 @@ impl ControllerKind {
             "fosmc" => ControllerKind::Fosmc,
             "rbf_fosmc" => ControllerKind::RbfFosmc,
             "rbf_fosmc_ftc" => ControllerKind::RbfFosmcFtc,
+            "lqr" => ControllerKind::Lqr,
             other => {
                 return Err(Error::invalid(
                     "controller",
@@ -66,8 +71,8 @@ impl ControllerKind {
     /// Whether the surface is fractional by default.
     fn default_alpha(self) -> f64 {
         match self {
-            ControllerKind::Passive | ControllerKind::Smc => 0.0,
-            _ => 0.3,
+            ControllerKind::Passive | ControllerKind::Smc | ControllerKind::Lqr => 0.0,
+            ControllerKind::Fosmc | ControllerKind::RbfFosmc | ControllerKind::RbfFosmcFtc => 0.3,
         }
     }
 }
@@ -83,6 +88,8 @@ pub struct ControllerConfig {
     pub rbf: RbfParams,
     /// Fault tolerance (used by `rbf_fosmc_ftc`).
     pub ftc: FtcParams,
+    /// Cost weights and design speed (used by `lqr`).
+    pub lqr: LqrParams,
 }
 
 impl ControllerConfig {
@@ -94,6 +101,7 @@ impl ControllerConfig {
             sliding,
             rbf: RbfParams::around(sliding.gain[0], sliding.boundary[0]),
             ftc: FtcParams::default(),
+            lqr: LqrParams::default(),
         }
     }
 
@@ -102,6 +110,7 @@ impl ControllerConfig {
         self.sliding.validate()?;
         self.rbf.validate()?;
         self.ftc.validate()?;
+        self.lqr.validate()?;
         if self.kind == ControllerKind::Smc && self.sliding.alpha != 0.0 {
             return Err(Error::range("alpha", self.sliding.alpha, "0 for smc (use fosmc for α > 0)"));
         }
@@ -115,6 +124,7 @@ impl ControllerConfig {
         let rbf = |i: usize| RbfGain::new(self.rbf, self.sliding.gain[i]);
         Ok(match self.kind {
             ControllerKind::Passive => Box::new(Passive),
+            ControllerKind::Lqr => Box::new(Lqr::new(self.lqr, dt)?),
             ControllerKind::Smc | ControllerKind::Fosmc => Box::new(FixedGain { law: law()? }),
             ControllerKind::RbfFosmc | ControllerKind::RbfFosmcFtc => Box::new(RbfScheduled {
                 law: law()?,

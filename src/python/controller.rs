@@ -3,6 +3,7 @@ use pyo3::exceptions::PyTypeError;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
+use super::linear::to_array;
 use super::to_py;
 use crate::control::rbf::RbfParams;
 use crate::control::sliding::{ForceSplit, SlidingParams};
@@ -10,7 +11,7 @@ use crate::control::{ControllerConfig, ControllerKind};
 use crate::error::Error;
 
 /// Numeric keys of `controller_params`.
-const KEYS: [&str; 22] = [
+const KEYS: [&str; 28] = [
     "alpha",
     "lambda",
     "epsilon",
@@ -33,10 +34,16 @@ const KEYS: [&str; 22] = [
     "ftc_memory_s",
     "ftc_min_effectiveness",
     "ftc_excitation_n",
+    "lqr_speed_mps",
+    "lqr_weight_body_acc",
+    "lqr_weight_pitch_acc",
+    "lqr_weight_deflection",
+    "lqr_weight_tire_load",
+    "lqr_weight_effort",
 ];
 
 fn slot<'a>(c: &'a mut ControllerConfig, key: &str) -> Option<&'a mut f64> {
-    let (s, r, f) = (&mut c.sliding, &mut c.rbf, &mut c.ftc);
+    let (s, r, f, l) = (&mut c.sliding, &mut c.rbf, &mut c.ftc, &mut c.lqr);
     Some(match key {
         "alpha" => &mut s.alpha,
         "lambda" => &mut s.lambda,
@@ -60,6 +67,12 @@ fn slot<'a>(c: &'a mut ControllerConfig, key: &str) -> Option<&'a mut f64> {
         "ftc_memory_s" => &mut f.memory_s,
         "ftc_min_effectiveness" => &mut f.min_effectiveness,
         "ftc_excitation_n" => &mut f.excitation_n,
+        "lqr_speed_mps" => &mut l.speed_mps,
+        "lqr_weight_body_acc" => &mut l.body_acc,
+        "lqr_weight_pitch_acc" => &mut l.pitch_acc,
+        "lqr_weight_deflection" => &mut l.deflection,
+        "lqr_weight_tire_load" => &mut l.tire_load,
+        "lqr_weight_effort" => &mut l.effort,
         _ => return None,
     })
 }
@@ -79,9 +92,13 @@ fn is_rbf(key: &str) -> bool {
     key.starts_with("rbf_") || key == "k_min" || key == "k_max"
 }
 
-/// A key of the sliding law proper (not its switching gains, not the RBF or FTC).
+/// A key of the sliding law proper (not its switching gains, not the RBF, FTC or LQR).
 fn is_sliding(key: &str) -> bool {
-    !(is_rbf(key) || key.starts_with("ftc_") || is_gain(key))
+    !(is_rbf(key) || key.starts_with("ftc_") || is_lqr(key) || is_gain(key))
+}
+
+fn is_lqr(key: &str) -> bool {
+    key.starts_with("lqr_")
 }
 
 fn is_gain(key: &str) -> bool {
@@ -103,7 +120,7 @@ fn apply(
             let refused = match keys {
                 Keys::All => None,
                 Keys::Sliding => (!is_sliding(&key)).then_some(
-                    "only sliding-law keys (not gain_*: the action sets the gains; not rbf_*/k_*/ftc_*)",
+                    "only sliding-law keys (not gain_*: the action sets the gains; not rbf_*/k_*/ftc_*/lqr_*)",
                 ),
                 Keys::NotSliding => is_sliding(&key).then_some(
                     "only gain_*, rbf_*, k_min, k_max and ftc_* keys in gain mode (the sliding law is \
@@ -166,20 +183,53 @@ pub(crate) fn gain_mode_config_from(
     apply(config, overrides, "params", Keys::NotSliding)
 }
 
-/// The default `controller_params` of controller `name`, as a dict.
+/// The default `controller_params` of controller `name`, as a dict: the `lqr_*` keys for `lqr`,
+/// the sliding-law, RBF and FTC keys (and `split`) for the others.
 #[pyfunction]
 pub(crate) fn controller_defaults<'py>(py: Python<'py>, name: &str) -> PyResult<Bound<'py, PyDict>> {
     let mut config = config_from(name, None)?;
     let out = PyDict::new(py);
-    for key in KEYS {
+    let lqr = config.kind == ControllerKind::Lqr;
+    for key in KEYS.into_iter().filter(|k| is_lqr(k) == lqr) {
         if let Some(v) = slot(&mut config, key) {
             out.set_item(key, *v)?;
         }
+    }
+    if lqr {
+        return Ok(out);
     }
     let split = match config.sliding.split {
         ForceSplit::Decoupled => "decoupled",
         ForceSplit::HeaveOnly => "heave_only",
     };
     out.set_item("split", split)?;
+    Ok(out)
+}
+
+/// The `lqr` design for `params` (overrides of `default_params()`) and `controller_params`
+/// (overrides of `controller_defaults("lqr")`) at `control_period` s: numpy arrays `ad` (10×10),
+/// `bd` (10×2), `qd` (10×10), `rd` (2×2), `nd` (10×2), `p` (10×10), `k` (2×10) and the floats
+/// `omega0` (1/s), `control_period` (s).
+#[pyfunction]
+#[pyo3(signature = (control_period, params=None, controller_params=None))]
+pub(crate) fn lqr_design<'py>(
+    py: Python<'py>,
+    control_period: f64,
+    params: Option<&Bound<'py, PyDict>>,
+    controller_params: Option<&Bound<'py, PyDict>>,
+) -> PyResult<Bound<'py, PyDict>> {
+    let car = super::params::params_from(params)?;
+    let config = config_from("lqr", controller_params)?;
+    let d = py.detach(|| crate::control::lqr::design(&car, &config.lqr, control_period)).map_err(to_py)?;
+    let out = PyDict::new(py);
+    out.set_item("ad", to_array(py, &d.ad))?;
+    out.set_item("bd", to_array(py, &d.bd))?;
+    out.set_item("qd", to_array(py, &d.qd))?;
+    out.set_item("rd", to_array(py, &d.rd))?;
+    out.set_item("nd", to_array(py, &d.nd))?;
+    out.set_item("p", to_array(py, &d.p))?;
+    out.set_item("k", to_array(py, &d.k))?;
+    out.set_item("omega0", d.omega0)?;
+    out.set_item("control_period", d.control_period)?;
     Ok(out)
 }

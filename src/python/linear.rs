@@ -6,7 +6,7 @@ use pyo3::types::PyDict;
 
 use super::params::params_from;
 
-fn to_array<'py, const R: usize, const C: usize>(
+pub(crate) fn to_array<'py, const R: usize, const C: usize>(
     py: Python<'py>,
     m: &nalgebra::SMatrix<f64, R, C>,
 ) -> Bound<'py, PyArray2<f64>> {

@@ -35,6 +35,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(linear::wk_gain, m)?)?;
     m.add_function(wrap_pyfunction!(simulate::simulate, m)?)?;
     m.add_function(wrap_pyfunction!(controller::controller_defaults, m)?)?;
+    m.add_function(wrap_pyfunction!(controller::lqr_design, m)?)?;
     m.add("CONTROLLER_NAMES", crate::control::CONTROLLER_NAMES.to_vec())?;
     m.add_function(wrap_pyfunction!(fractional::gl, m)?)?;
     m.add_function(wrap_pyfunction!(fractional::oustaloup, m)?)?;

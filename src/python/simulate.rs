@@ -75,7 +75,8 @@ fn initial(state: Option<Vec<f64>>) -> PyResult<State> {
 /// `controller_defaults`) or a callable taking the state (numpy array of 8, see `STATE_NAMES`)
 /// and returning the two commanded forces `(front, rear)` in N, called every `control_period` s
 /// (default: every plant step `dt`). Named controllers add `series["control"]`, one row per
-/// control period: `t, S_heave, S_pitch, Ṡ_heave, Ṡ_pitch, K_heave, K_pitch`.
+/// control period: `t, S_heave, S_pitch, Ṡ_heave, Ṡ_pitch, K_heave, K_pitch` (not `passive` and
+/// `lqr`, which have no sliding surface).
 #[pyfunction]
 #[pyo3(signature = (controller, *, duration, dt=1e-3, road=None, fault=None, seed=0, params=None, control_period=None, record=true, initial_state=None, controller_params=None))]
 #[allow(clippy::too_many_arguments)]
@@ -113,7 +114,8 @@ pub(crate) fn simulate<'py>(
     let result = if let Ok(name) = controller.extract::<String>() {
         let config = super::controller::config_from(&name, controller_params)?;
         let mut law = config.build(every as f64 * dt).map_err(to_py)?;
-        let keep_control = record && config.kind != crate::control::ControllerKind::Passive;
+        use crate::control::ControllerKind;
+        let keep_control = record && !matches!(config.kind, ControllerKind::Passive | ControllerKind::Lqr);
         let Ok(result) = py.detach(|| {
             run::<std::convert::Infallible>(&mut car, steps, every, record, |car| {
                 let command = law.command(car);

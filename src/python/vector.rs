@@ -15,6 +15,7 @@ use super::randomisation::DomainRandomisation;
 use super::simulate::{control_steps, AnyRoad};
 use super::to_py;
 use crate::batch::{Batch, StepBuffers};
+use crate::control::{ControllerConfig, ControllerKind};
 use crate::env::{self, ActionMode, EnvConfig, RewardWeights, INFO_DIM};
 use crate::error::{positive, Error};
 use crate::metrics::INDICATORS;
@@ -109,8 +110,9 @@ impl VecCore {
     #[new]
     #[pyo3(signature = (num_envs, *, action_mode="force", road=None, fault=None, params=None,
         control_period=0.01, dt=1e-3, max_episode_steps=1000, reward_weights=None, num_threads=0,
-        preview=0, preview_spacing=0.5, observe_fault=false, terminate_on_travel=true, k_max=None,
-        gain_law_params=None, seed=0))]
+        preview=0, preview_spacing=0.5, observe_fault=false, observe_state=false,
+        terminate_on_travel=true, k_max=None, gain_law_params=None, residual_on=None,
+        residual_scale=0.25, seed=0))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         num_envs: i64,
@@ -126,9 +128,12 @@ impl VecCore {
         preview: i64,
         preview_spacing: f64,
         observe_fault: bool,
+        observe_state: bool,
         terminate_on_travel: bool,
         k_max: Option<(f64, f64)>,
         gain_law_params: Option<&Bound<'_, PyDict>>,
+        residual_on: Option<&str>,
+        residual_scale: f64,
         seed: u64,
     ) -> PyResult<Self> {
         if !(1..=1 << 24).contains(&num_envs) {
@@ -165,9 +170,15 @@ impl VecCore {
             preview: preview as usize,
             preview_spacing_m: preview_spacing,
             observe_fault,
+            observe_state,
             terminate_on_travel,
             k_max: k_max.map_or(defaults.k_max, |(a, b)| [a, b]),
             gain_law: gain_law_from(gain_law_params)?,
+            residual_on: match residual_on {
+                None => None,
+                Some(name) => Some(ControllerConfig::defaults(ControllerKind::parse(name).map_err(to_py)?)),
+            },
+            residual_scale,
         };
         let n = num_envs as usize;
         let obs_names = cfg.obs_names();

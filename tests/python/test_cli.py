@@ -1,4 +1,4 @@
-"""Smoke runs of the ``halfcar-gym`` console command (paper reproduction and evaluate)."""
+"""Smoke runs of the ``halfcar-gym`` console command (paper reproduction, evaluate, benchmark, train)."""
 
 import csv
 import io
@@ -41,6 +41,129 @@ def test_evaluate_subcommand(tmp_path, capsys):
     assert path.read_text().startswith("policy,suite,scenario,metric")
     assert cli.main(["evaluate", "--suite", "paper-fault", "--controllers", "nope", "--seeds", "1"]) == 2
     assert "policy 'nope'" in capsys.readouterr().err
+
+
+def test_benchmark_quick_subcommand(tmp_path, capsys):
+    out = tmp_path / "tmp"
+    # --quick with flags that keep it to a second: one suite, 2 seeds, 1 s, two policies, no agents.
+    argv = [
+        "benchmark",
+        "--quick",
+        "--out",
+        str(out),
+        "--suite",
+        "paper-healthy",
+        "--seeds",
+        "2",
+        "--duration",
+        "1",
+        "--periods",
+        "0.002,0.01",
+        "--policies",
+        "passive,rbf_fosmc_ftc",
+        "--agents",
+        "none",
+        "--no-progress",
+    ]
+    assert cli.main(argv) == 0
+    printed = capsys.readouterr().out
+    assert "paper-healthy v1 at 2 ms control: 1 scenario(s) × seeds 0..1, 1 s each" in printed
+    assert "| passive | force |" in printed and "| rbf_fosmc_ftc | force |" in printed
+    assert "at 10 ms control" not in printed  # only the main period is printed
+    assert "at 10 ms control" in (out / "summary.md").read_text()
+    rows = list(csv.DictReader(io.StringIO((out / "benchmark.csv").read_text())))
+    assert {r["policy"] for r in rows} == {"passive", "rbf_fosmc_ftc"}
+    assert {float(r["period"]) for r in rows} == {0.002, 0.01}
+    for name in [
+        "table_paper-healthy_2ms.md",
+        "table_paper-healthy_10ms.md",
+        "pareto_paper-healthy_2ms.png",
+        "bars_paper-healthy_10ms.png",
+        "timeseries.png",
+    ]:
+        assert (out / name).stat().st_size > 0, name
+    assert cli.main(["benchmark", "--policies", "nope", "--agents", "none", "--out", str(out)]) == 2
+    assert "policy 'nope'" in capsys.readouterr().err
+    with pytest.raises(SystemExit) as e:
+        cli.main(["benchmark", "--periods", "2ms"])
+    assert e.value.code == 2 and "--periods" in capsys.readouterr().err
+
+
+def test_benchmark_help_says_what_quick_reduces(capsys):
+    with pytest.raises(SystemExit) as e:
+        cli.main(["benchmark", "--help"])
+    assert e.value.code == 0
+    text = " ".join(capsys.readouterr().out.split())
+    assert "--quick" in text and "5 s runs" in text and "one scenario per fault kind" in text
+
+
+def test_train_help_and_bad_algo(capsys):
+    with pytest.raises(SystemExit) as e:
+        cli.main(["train", "--help"])
+    assert e.value.code == 0
+    text = capsys.readouterr().out
+    for flag in [
+        "--algo",
+        "--action-mode",
+        "--faults",
+        "--exclude-kinds",
+        "--observe",
+        "--timesteps",
+        "--seed",
+        "--out",
+        "--conf",
+        "--no-progress",
+        "{ppo,sac,td3,tqc}",
+    ]:
+        assert flag in text, flag
+    with pytest.raises(SystemExit) as e:
+        cli.main(["train", "--algo", "nope"])
+    assert e.value.code == 2
+    err = capsys.readouterr().err
+    assert "invalid choice: 'nope'" in err and "Traceback" not in err
+    with pytest.raises(SystemExit) as e:
+        cli.main(["train", "--algo", "sac", "--timesteps", "0"])
+    assert e.value.code == 2 and "--timesteps 0" in capsys.readouterr().err
+
+
+def test_train_calls_training(monkeypatch, tmp_path, capsys):
+    """The subcommand passes its flags to halfcar_gym.training.train (stubbed: no training here)."""
+    from halfcar_gym import training
+
+    seen = {}
+
+    def fake_train(algo, action_mode, **kw):
+        seen.update(algo=algo, action_mode=action_mode, **kw)
+        return training.TrainResult(out=tmp_path, meta={"wall_time_s": 1.5, "timesteps": 10})
+
+    monkeypatch.setattr(training, "train", fake_train)
+    argv = [
+        "train",
+        "--algo",
+        "td3",
+        "--action-mode",
+        "gain",
+        "--faults",
+        "curriculum",
+        "--exclude-kinds",
+        "dead,stuck",
+        "--observe",
+        "sensors",
+        "--timesteps",
+        "10",
+        "--seed",
+        "3",
+        "--out",
+        str(tmp_path),
+        "--no-progress",
+    ]
+    assert cli.main(argv) == 0
+    assert seen["algo"] == "td3" and seen["action_mode"] == "gain" and seen["faults"] == "curriculum"
+    assert seen["exclude_kinds"] == ["dead", "stuck"] and seen["observe"] == "sensors"
+    assert seen["timesteps"] == 10 and seen["seed"] == 3 and seen["progress"] is False
+    assert seen["command"].startswith("halfcar-gym train --algo td3")
+    printed = capsys.readouterr().out
+    assert "1.5 s wall time" in printed and str(tmp_path) in printed
 
 
 @pytest.mark.skipif(shutil.which("halfcar-gym") is None and not (sys.prefix and shutil.which(

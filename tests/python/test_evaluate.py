@@ -5,12 +5,14 @@ import csv
 import io
 import math
 
+import gymnasium as gym
 import numpy as np
 import pytest
 import scipy.stats
 
 import halfcar_gym as hg
 from halfcar_gym import evaluate as ev
+from halfcar_gym._registration import BENCHMARK_ENV_ID
 from halfcar_gym.scenarios import Scenario
 
 
@@ -140,3 +142,83 @@ def test_predict_policy_through_vector_env_matches_simulate():
     assert [r["seed"] for r in t2.runs] == [4, 3]
     b4 = next(r for r in table.runs if r["policy"] == "env" and r["seed"] == 4)
     assert t2.runs[0]["body_acc"] == pytest.approx(b4["body_acc"], rel=1e-12)
+
+
+def test_cost_of_predict_policy_matches_hand_loop():
+    """``cost`` = mean over the episode's control periods of −reward, by hand on the same env."""
+    sc = Scenario(**{**hg.scenarios.load("paper-fault")[0].__dict__, "duration": 1.0})
+    sky = hg.policies.SkyhookPolicy(3000.0)
+    table = ev.evaluate({"sky": sky, "smc": "smc"}, [sc], seeds=[3, 4], env_control_period=0.01)
+    kw = sc.env_kwargs(0.01, terminate_on_travel=False)
+    env = gym.make_vec(BENCHMARK_ENV_ID, num_envs=2, vectorization_mode="vector_entry_point", **kw)
+    obs, _ = env.reset(seed=3)
+    rewards = []
+    for _ in range(kw["max_episode_steps"]):
+        obs, r, *_ = env.step(sky.predict(obs)[0])
+        rewards.append(r)
+    env.close()
+    want = -np.mean(rewards, axis=0)
+    for i, seed in enumerate((3, 4)):
+        run = next(r for r in table.runs if r["policy"] == "sky" and r["seed"] == seed)
+        assert run["cost"] == pytest.approx(want[i], rel=1e-12)
+    assert table.value("sky", "cost") == pytest.approx(want.mean(), rel=1e-12)
+    # simulate runs have no cost: NaN, shown as "–"; the table lists cost after the other metrics.
+    assert math.isnan(table.value("smc", "cost"))
+    md = table.to_markdown()
+    last = md.strip().splitlines()[-1]
+    assert last.startswith("| cost | 0.") and last.endswith(" | – |")
+    assert "cost" in ev.ENV_METRICS and "cost" not in ev.METRICS
+
+
+class _Recorder:
+    """A predict policy carrying its own env settings, recording what it sees."""
+
+    def __init__(self, env_kwargs):
+        self.env_kwargs = env_kwargs
+        self.shapes: list[tuple[int, ...]] = []
+
+    def predict(self, observation, state=None, episode_start=None, deterministic=True):
+        self.shapes.append(np.asarray(observation).shape)
+        return np.zeros((len(observation), 2), dtype=np.float32), state
+
+
+def test_policy_env_kwargs_and_env_overrides():
+    sc = Scenario(**{**hg.scenarios.load("paper-healthy")[0].__dict__, "duration": 0.5})
+    # observe="state": 15 observations; its control period (5 ms) wins over env_control_period.
+    rec = _Recorder(
+        {
+            "observe": "state",
+            "control_period": 0.005,
+            "max_episode_steps": 7,
+            "terminate_on_travel": True,
+            "reward_weights": {"body_acc": 3.0},
+        }
+    )
+    table = ev.evaluate({"rec": rec}, [sc], seeds=[0, 1], env_control_period=0.01)
+    assert rec.shapes == [(2, 15)] * 100  # 0.5 s / 5 ms, the scenario's episode length
+    eid, kw = ev.env_settings(rec, sc, control_period=0.01)
+    assert kw["observe"] == "state" and kw["control_period"] == 0.005 and kw["max_episode_steps"] == 100
+    assert kw["terminate_on_travel"] is False and kw["randomisation"] is None and kw["road"] is sc.road
+    assert kw["reward_weights"] == {"body_acc": 3.0}  # the policy's reward, unless overridden
+    assert eid == BENCHMARK_ENV_ID
+    # Its cost follows its own reward weights; env_overrides replace them.
+    zero = _Recorder({})
+    t2 = ev.evaluate(
+        {"zero": zero},
+        [sc],
+        seeds=[0, 1],
+        env_control_period=0.005,
+        env_overrides={"reward_weights": {"body_acc": 3.0}},
+    )
+    assert t2.value("zero", "cost") == pytest.approx(table.value("rec", "cost"), rel=1e-12)
+    assert zero.shapes[0] == (2, 12)
+    # A period the duration is not a multiple of.
+    with pytest.raises(ValueError, match="divisor of the duration"):
+        ev.evaluate({"r": _Recorder({"control_period": 0.003})}, [sc], seeds=[0])
+    # A factory without env_kwargs, in gain mode through env_overrides.
+    t3 = ev.evaluate(
+        {"rbf": lambda env: hg.RbfGainScheduler(env)}, [sc], seeds=[0], env_overrides={"action_mode": "gain"}
+    )
+    assert math.isfinite(t3.value("rbf", "cost"))
+    with pytest.raises(ValueError, match="action_mode='gain'"):
+        ev.evaluate({"rbf": lambda env: hg.RbfGainScheduler(env)}, [sc], seeds=[0])

@@ -28,13 +28,19 @@ DEFAULTS: dict[str, Any] = {
     "preview": 0,
     "preview_spacing": 0.5,
     "observe_fault": False,
+    "observe": "sensors",
     "terminate_on_travel": True,
     "k_max": None,
     "gain_law_params": None,
     "dt": 1e-3,
+    "residual_on": None,
+    "residual_scale": 0.25,
 }
 
 RENDER_MODES = ["rgb_array"]
+#: ``observe``: ``"sensors"`` (what a car can measure) or ``"state"`` (privileged: adds the tire
+#: deflections and the road slope, so the observation holds the whole state ``lqr`` uses).
+OBSERVE_MODES = ("sensors", "state")
 _SEED_LIMIT = 2**63
 
 
@@ -144,6 +150,11 @@ def check_kwargs(kwargs: Mapping[str, Any]) -> dict[str, Any]:
                 f"k_max = {cfg['k_max']!r}: expected two numbers (heave m/s^(2+α), pitch rad/s^(2+α))"
             )
         cfg["k_max"] = (_float("k_max[0]", k[0]), _float("k_max[1]", k[1]))
+    if cfg["residual_on"] is not None and not isinstance(cfg["residual_on"], str):
+        raise ValueError(f"residual_on = {cfg['residual_on']!r}: expected None or a controller name")
+    cfg["residual_scale"] = _float("residual_scale", cfg["residual_scale"])
+    if cfg["observe"] not in OBSERVE_MODES:
+        raise ValueError(f"observe = {cfg['observe']!r}: expected one of {list(OBSERVE_MODES)}")
     for name in ("observe_fault", "terminate_on_travel"):
         if not isinstance(cfg[name], (bool, np.bool_)):
             raise ValueError(f"{name} = {cfg[name]!r}: expected True or False")
@@ -174,6 +185,9 @@ class Engine:
             preview=cfg["preview"],
             preview_spacing=cfg["preview_spacing"],
             observe_fault=bool(cfg["observe_fault"]),
+            observe_state=cfg["observe"] == "state",
+            residual_on=cfg["residual_on"],
+            residual_scale=cfg["residual_scale"],
             terminate_on_travel=bool(cfg["terminate_on_travel"]),
             k_max=cfg["k_max"],
             gain_law_params=None if cfg["gain_law_params"] is None else dict(cfg["gain_law_params"]),

@@ -1,0 +1,34 @@
+# RL Zoo format: one section per env id (python -m rl_zoo3.train --algo td3 --env <id> -conf this).
+halfcar_gym/HalfCarBench-v0:
+  n_timesteps: !!float 3e5
+  policy: 'MlpPolicy'
+  n_envs: 8
+  normalize: "{'norm_obs': True, 'norm_reward': False}"
+  learning_rate: !!float 3e-4
+  buffer_size: 300000
+  batch_size: 256
+  learning_starts: 10000
+  gamma: 0.99
+  tau: 0.005
+  train_freq: 8
+  gradient_steps: 8
+  noise_type: 'normal'
+  noise_std: 0.05
+  policy_kwargs: "dict(net_arch=[64, 64])"
+
+halfcar_gym/HalfCarGainBench-v0:
+  n_timesteps: !!float 2e5
+  policy: 'MlpPolicy'
+  n_envs: 8
+  normalize: "{'norm_obs': True, 'norm_reward': False}"
+  learning_rate: !!float 3e-4
+  buffer_size: 300000
+  batch_size: 256
+  learning_starts: 10000
+  gamma: 0.99
+  tau: 0.005
+  train_freq: 8
+  gradient_steps: 8
+  noise_type: 'normal'
+  noise_std: 0.1
+  policy_kwargs: "dict(net_arch=[64, 64])"

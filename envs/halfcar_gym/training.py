@@ -1,0 +1,395 @@
+"""Training stable-baselines3 agents on the native vector env, RL Zoo style.
+
+    halfcar-gym train --algo sac --action-mode force --faults curriculum --timesteps 300000 --seed 0
+
+* Hyper-parameters come from ``agents/hyperparams/<algo>.yml`` in RL Zoo's format (one section per
+  env id; ``n_timesteps``, ``policy``, ``n_envs``, ``normalize``, ``policy_kwargs`` as a Python
+  string, ``lin_<x>`` schedules, every other key goes to the algorithm), so the same file works
+  with ``python -m rl_zoo3.train --algo sac --env halfcar_gym/HalfCarBench-v0 --gym-packages halfcar_gym
+  -conf agents/hyperparams/sac.yml``.
+* The env is ``to_sb3(make_vec(env_id, n_envs, vectorization_mode="vector_entry_point", ...))`` under
+  ``VecMonitor`` and ``VecNormalize``; the statistics are saved with the model.
+* Seeds: training car i of seed S starts from seed ``TRAIN_SEED_BASE * (S + 1) + i`` and the
+  evaluation callback's cars from ``EVAL_SEED_BASE + i``; the benchmark's scenario suites use small
+  seeds (0..99), so no training or model-selection episode shares a road with the benchmark.
+* Fault curriculum (``faults="curriculum"``): a :class:`~halfcar_gym.FaultSampler` whose severity a
+  :class:`~halfcar_gym.curriculum.FaultCurriculumCallback` raises linearly from 0 to 1 over the
+  first half of training; ``exclude_kinds`` removes kinds (held-out fault kinds).
+* Written to ``out``: ``model.zip``, ``vecnormalize.pkl``, ``meta.json`` (command, algo, env id,
+  env kwargs, hyper-parameters, seed, steps, wall time, share of wall time spent in the env),
+  ``evaluations.npz`` (learning curve on the held-out evaluation cars), TensorBoard logs in ``tb/``
+  and checkpoints in ``checkpoints/``.
+"""
+
+from __future__ import annotations
+
+import ast
+import json
+import math
+import platform
+import sys
+import time
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from ._core import FAULT_KIND_NAMES, FaultSampler
+
+__all__ = [
+    "ALGOS",
+    "EVAL_SEED_BASE",
+    "TRAIN_SEED_BASE",
+    "TrainResult",
+    "env_kwargs_from_json",
+    "env_kwargs_to_json",
+    "load_hyperparams",
+    "train",
+]
+
+ALGOS = ("ppo", "sac", "td3", "tqc")
+#: Training car i of seed S starts on seed ``TRAIN_SEED_BASE * (S + 1) + i``.
+TRAIN_SEED_BASE = 1_000_000
+#: Evaluation-callback car i starts on seed ``EVAL_SEED_BASE + i``.
+EVAL_SEED_BASE = 500_000
+#: Fault kinds a curriculum draws by default: every kind the sampler knows.
+CURRICULUM_KINDS = tuple(k for k in FAULT_KIND_NAMES if k != "none")
+
+_REPO_CONF = Path(__file__).resolve().parents[2] / "agents" / "hyperparams"
+#: Keys of an RL Zoo section that are not algorithm arguments.
+_ZOO_KEYS = (
+    "n_timesteps",
+    "policy",
+    "n_envs",
+    "normalize",
+    "env_wrapper",
+    "callback",
+    "frame_stack",
+    "noise_type",
+    "noise_std",
+)
+
+
+def env_id_for(action_mode: str) -> str:
+    """The registered benchmark env of an action mode (``halfcar_gym/HalfCarBench-v0`` or ``...Gain-v1``)."""
+    if action_mode not in ("force", "gain"):
+        raise ValueError(f"action_mode = {action_mode!r}: expected 'force' or 'gain'")
+    return "halfcar_gym/HalfCarBench-v0" if action_mode == "force" else "halfcar_gym/HalfCarGainBench-v0"
+
+
+def load_hyperparams(algo: str, env_id: str, conf: str | Path | None = None) -> dict[str, Any]:
+    """The RL Zoo section ``env_id`` of ``conf`` (default ``agents/hyperparams/<algo>.yml``)."""
+    import yaml
+
+    if algo not in ALGOS:
+        raise ValueError(f"algo = {algo!r}: expected one of {list(ALGOS)}")
+    path = Path(conf) if conf is not None else _REPO_CONF / f"{algo}.yml"
+    if not path.is_file():
+        raise ValueError(f"conf = {str(path)!r}: no such hyper-parameter file (pass --conf)")
+    data = yaml.safe_load(path.read_text()) or {}
+    if env_id not in data:
+        raise ValueError(f"conf {str(path)!r} has no section {env_id!r}: it has {sorted(data)}")
+    return dict(data[env_id])
+
+
+def _schedule(value: Any) -> Any:
+    if isinstance(value, str) and value.startswith("lin_"):
+        start = float(value[4:])
+        return lambda progress: progress * start
+    return value
+
+
+def _algo_kwargs(hp: Mapping[str, Any]) -> dict[str, Any]:
+    import torch  # noqa: F401  (policy_kwargs strings may name nn.*)
+    from torch import nn
+
+    kw = {k: v for k, v in hp.items() if k not in _ZOO_KEYS}
+    if isinstance(kw.get("policy_kwargs"), str):
+        kw["policy_kwargs"] = eval(kw["policy_kwargs"], {"nn": nn, "dict": dict})  # RL Zoo's syntax
+    for key in ("learning_rate", "clip_range"):
+        if key in kw:
+            kw[key] = _schedule(kw[key])
+    if isinstance(kw.get("train_freq"), list):
+        kw["train_freq"] = tuple(kw["train_freq"])
+    noise = hp.get("noise_type")
+    if noise is not None:  # RL Zoo's action-noise keys (TD3, SAC), for the env's 2 actions
+        from stable_baselines3.common.noise import NormalActionNoise, OrnsteinUhlenbeckActionNoise
+
+        if noise not in ("normal", "ornstein-uhlenbeck"):
+            raise ValueError(f"noise_type = {noise!r}: expected 'normal' or 'ornstein-uhlenbeck'")
+        sigma = float(hp.get("noise_std", 0.1)) * np.ones(2)
+        cls = NormalActionNoise if noise == "normal" else OrnsteinUhlenbeckActionNoise
+        kw["action_noise"] = cls(mean=np.zeros(2), sigma=sigma)
+    return kw
+
+
+def _normalize_kwargs(value: Any) -> dict[str, Any] | None:
+    if value in (None, False):
+        return None
+    if value is True:
+        return {}
+    if isinstance(value, str):
+        value = ast.literal_eval(value)
+    return dict(value)
+
+
+# ---- env kwargs that survive JSON (for meta.json and shipped agents) ------------------------------
+def env_kwargs_to_json(kwargs: Mapping[str, Any]) -> dict[str, Any]:
+    """``kwargs`` with a FaultSampler written as ``{"fault_sampler": {...}}``; other objects refused."""
+    out: dict[str, Any] = {}
+    for k, v in kwargs.items():
+        if isinstance(v, FaultSampler):
+            out[k] = {"fault_sampler": v.to_dict()}
+        elif v is None or isinstance(v, (bool, int, float, str, list, tuple, dict)):
+            out[k] = list(v) if isinstance(v, tuple) else v
+        else:
+            raise ValueError(f"env kwarg {k} = {v!r}: only numbers, strings, dicts and FaultSampler are saved")
+    return out
+
+
+def env_kwargs_from_json(data: Mapping[str, Any]) -> dict[str, Any]:
+    """The inverse of :func:`env_kwargs_to_json`."""
+    out: dict[str, Any] = {}
+    for k, v in data.items():
+        if isinstance(v, Mapping) and set(v) == {"fault_sampler"}:
+            d = dict(v["fault_sampler"])
+            out[k] = FaultSampler(d.pop("severity"), d.pop("kinds"), **{a: _tuple(b) for a, b in d.items()})
+        elif k == "k_max" and v is not None:
+            out[k] = tuple(v)
+        else:
+            out[k] = v
+    return out
+
+
+def _tuple(v: Any) -> Any:
+    return tuple(v) if isinstance(v, list) else v
+
+
+def curriculum_sampler(exclude_kinds: Sequence[str] = ()) -> FaultSampler:
+    """The curriculum's fault sampler at severity 0 (the callback raises it)."""
+    bad = sorted(set(exclude_kinds) - set(CURRICULUM_KINDS))
+    if bad:
+        raise ValueError(f"exclude_kinds = {bad}: expected some of {list(CURRICULUM_KINDS)}")
+    kinds = [k for k in CURRICULUM_KINDS if k not in exclude_kinds]
+    if not kinds:
+        raise ValueError("exclude_kinds removes every fault kind")
+    return FaultSampler(0.0, kinds)
+
+
+@dataclass
+class TrainResult:
+    """What :func:`train` wrote and measured."""
+
+    out: Path
+    meta: dict[str, Any] = field(default_factory=dict)
+
+
+def _timed_env_class():
+    from stable_baselines3.common.vec_env import VecEnvWrapper
+
+    class TimedVecEnv(VecEnvWrapper):
+        """Counts the wall time spent inside the wrapped env's reset and step."""
+
+        def __init__(self, venv):
+            super().__init__(venv)
+            self.env_seconds = 0.0
+
+        def reset(self):
+            t = time.perf_counter()
+            obs = self.venv.reset()
+            self.env_seconds += time.perf_counter() - t
+            return obs
+
+        def step_wait(self):
+            t = time.perf_counter()
+            out = self.venv.step_wait()
+            self.env_seconds += time.perf_counter() - t
+            return out
+
+    return TimedVecEnv
+
+
+def make_sb3_env(env_id: str, n_envs: int, env_kwargs: Mapping[str, Any], seed: int):
+    """``to_sb3(make_vec(...))`` seeded so that car i starts on ``seed + i``."""
+    import gymnasium as gym
+
+    from .sb3 import to_sb3
+
+    venv = to_sb3(gym.make_vec(env_id, num_envs=n_envs, vectorization_mode="vector_entry_point", **env_kwargs))
+    venv.seed(seed)
+    return venv
+
+
+def train(
+    algo: str = "sac",
+    action_mode: str = "force",
+    *,
+    faults: str = "none",
+    exclude_kinds: Sequence[str] = (),
+    observe: str = "state",
+    observe_fault: bool | None = None,
+    timesteps: int | None = None,
+    seed: int = 0,
+    out: str | Path | None = None,
+    conf: str | Path | None = None,
+    env_kwargs: Mapping[str, Any] | None = None,
+    hyperparams: Mapping[str, Any] | None = None,
+    eval_cars: int = 8,
+    eval_freq: int | None = None,
+    checkpoints: int = 4,
+    progress: bool = True,
+    verbose: int = 0,
+    command: str | None = None,
+) -> TrainResult:
+    """Train ``algo`` on the benchmark env of ``action_mode`` and save it under ``out``.
+
+    Args:
+        faults: ``"none"`` (healthy) or ``"curriculum"`` (random faults, severity 0 → 1).
+        exclude_kinds: fault kinds the curriculum never draws (held out).
+        observe: the env's ``observe`` (``"state"`` privileged, ``"sensors"``).
+        observe_fault: add the actuator effectiveness to the observation (default: with faults).
+        timesteps: total env steps (default the YAML's ``n_timesteps``).
+        env_kwargs, hyperparams: overrides of the env's and the YAML's settings.
+        eval_cars, eval_freq: the evaluation callback's held-out cars, and its period in env steps
+            (default ``timesteps / 10``).
+    """
+    from stable_baselines3 import PPO, SAC, TD3
+    from stable_baselines3.common.callbacks import CallbackList, CheckpointCallback, EvalCallback
+    from stable_baselines3.common.vec_env import VecMonitor, VecNormalize
+
+    from .curriculum import FaultCurriculumCallback, LinearSchedule
+
+    if faults not in ("none", "curriculum"):
+        raise ValueError(f"faults = {faults!r}: expected 'none' or 'curriculum'")
+    if seed < 0:
+        raise ValueError(f"seed = {seed}: expected an integer >= 0")
+    env_id = env_id_for(action_mode)
+    hp = {**load_hyperparams(algo, env_id, conf), **(hyperparams or {})}
+    total = int(timesteps if timesteps is not None else hp.get("n_timesteps", 100_000))
+    if total < 1:
+        raise ValueError(f"timesteps = {total}: expected >= 1")
+    n_envs = int(hp.get("n_envs", 8))
+    kw: dict[str, Any] = {"observe": observe}
+    with_faults = faults == "curriculum"
+    kw["observe_fault"] = with_faults if observe_fault is None else bool(observe_fault)
+    if with_faults:
+        kw["faults"] = curriculum_sampler(exclude_kinds)
+    kw.update(env_kwargs or {})
+    out = Path(out) if out is not None else Path("runs") / f"{algo}-{action_mode}-{faults}-s{seed}"
+    out.mkdir(parents=True, exist_ok=True)
+
+    timed_class = _timed_env_class()
+    timed = timed_class(make_sb3_env(env_id, n_envs, kw, TRAIN_SEED_BASE * (seed + 1)))
+    norm = _normalize_kwargs(hp.get("normalize"))
+    algo_kw = _algo_kwargs(hp)
+    gamma = float(algo_kw.get("gamma", 0.99))
+    venv = VecMonitor(timed)
+    if norm is not None:
+        venv = VecNormalize(venv, gamma=gamma, **norm)
+    eval_kw = dict(kw)
+    if with_faults:  # evaluate on the full-severity distribution the curriculum ends at
+        eval_kw["faults"] = curriculum_sampler(exclude_kinds)
+        eval_kw["faults"].severity = 1.0
+    # Wrapped like the training env, so that EvalCallback can sync the VecNormalize statistics.
+    eval_env = VecMonitor(timed_class(make_sb3_env(env_id, eval_cars, eval_kw, EVAL_SEED_BASE)))
+    if norm is not None:
+        eval_env = VecNormalize(eval_env, training=False, gamma=gamma, **{**norm, "norm_reward": False})
+
+    classes = {"ppo": PPO, "sac": SAC, "td3": TD3}
+    if algo == "tqc":
+        from sb3_contrib import TQC
+
+        classes["tqc"] = TQC
+    tb = out / "tb"
+    try:
+        import tensorboard  # noqa: F401
+    except ImportError:
+        tb = None
+    model = classes[algo](
+        hp.get("policy", "MlpPolicy"),
+        venv,
+        seed=seed,
+        verbose=verbose,
+        tensorboard_log=None if tb is None else str(tb),
+        **algo_kw,
+    )
+    freq = max(1, (eval_freq or max(total // 10, 1)) // n_envs)
+    callbacks = [
+        EvalCallback(
+            eval_env,
+            n_eval_episodes=eval_cars,
+            eval_freq=freq,
+            log_path=str(out),
+            best_model_save_path=None,
+            deterministic=True,
+            verbose=0,
+        ),
+        CheckpointCallback(save_freq=max(1, total // max(checkpoints, 1) // n_envs), save_path=str(out / "checkpoints"),
+                           name_prefix="model", save_vecnormalize=norm is not None),  # fmt: skip
+    ]
+    if with_faults:
+        callbacks.append(FaultCurriculumCallback(LinearSchedule(0.0, 1.0, steps=max(total // 2, 1))))
+    start = time.perf_counter()
+    model.learn(total_timesteps=total, callback=CallbackList(callbacks), progress_bar=progress,
+                tb_log_name=f"{algo}-{action_mode}-{faults}-s{seed}")  # fmt: skip
+    wall = time.perf_counter() - start
+    model.save(out / "model")
+    if norm is not None:
+        venv.save(str(out / "vecnormalize.pkl"))
+    # What the agent's env is, to rebuild it: the benchmark env's kwargs plus ours; at the curriculum's end.
+    import gymnasium as gym
+
+    final_kw = dict(kw)
+    if with_faults:
+        final_kw["faults"] = curriculum_sampler(exclude_kinds)
+        final_kw["faults"].severity = 1.0
+    spec_kw = dict(gym.spec(env_id).kwargs)
+    meta = {
+        "algo": algo,
+        "env_id": env_id,
+        "env_kwargs": env_kwargs_to_json({**spec_kw, **final_kw}),
+        "action_mode": action_mode,
+        "faults": faults,
+        "exclude_kinds": list(exclude_kinds),
+        "hyperparams": {k: v for k, v in hp.items()},
+        "normalize": norm,
+        "seed": seed,
+        "timesteps": int(model.num_timesteps),
+        "wall_time_s": round(wall, 1),
+        "env_time_s": round(timed.env_seconds, 1),
+        "env_time_share": round(timed.env_seconds / wall, 4) if wall > 0 else math.nan,
+        "command": command or " ".join(sys.argv),
+        "machine": f"{platform.machine()}, {_cores()} cores",
+        "versions": _versions(),
+    }
+    (out / "meta.json").write_text(json.dumps(meta, indent=2, default=str) + "\n")
+    venv.close()
+    eval_env.close()
+    return TrainResult(out=out, meta=meta)
+
+
+def _cores() -> int:
+    import os
+
+    return len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else (os.cpu_count() or 1)
+
+
+def _versions() -> dict[str, str]:
+    import importlib.metadata as md
+
+    out = {}
+    for pkg in ("halfcar-gym", "stable-baselines3", "sb3-contrib", "torch", "gymnasium", "numpy"):
+        try:
+            out[pkg] = md.version(pkg)
+        except md.PackageNotFoundError:
+            pass
+    return out
+
+
+def learning_curve(run_dir: str | Path) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """``(timesteps, mean return, std)`` of the evaluation callback's ``evaluations.npz``."""
+    data = np.load(Path(run_dir) / "evaluations.npz")
+    results = np.asarray(data["results"], dtype=float)
+    return np.asarray(data["timesteps"]), results.mean(axis=1), results.std(axis=1)

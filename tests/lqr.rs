@@ -1,0 +1,154 @@
+//! The `lqr` yardstick: the Riccati solver on systems with a known solution, the residual of the
+//! half-car design, and the controller's gain, redesign and command.
+use approx::assert_relative_eq;
+use halfcar::car::Car;
+use halfcar::control::lqr::{dare_residual, design, solve_dare, Lqr, LqrParams, LQR_STATES};
+use halfcar::control::{Controller, ControllerConfig, ControllerKind};
+use halfcar::env::RewardWeights;
+use halfcar::error::Error;
+use halfcar::fault::Fault;
+use halfcar::params::Params;
+use halfcar::road::{RoadSpec, ISO_N00};
+use nalgebra::{DMatrix, SVector};
+
+fn scalar(v: f64) -> DMatrix<f64> {
+    DMatrix::from_element(1, 1, v)
+}
+
+/// The positive root of the scalar DARE `P = a²P − (aPb + n)²/(r + b²P) + q`: with the cross term
+/// removed (`ā = a − bn/r`, `q̄ = q − n²/r`) it is `b²P² + (r − ā²r − q̄b²)P − q̄r = 0`.
+fn scalar_dare(a: f64, b: f64, q: f64, r: f64, n: f64) -> f64 {
+    let (a, q) = (a - b * n / r, q - n * n / r);
+    let c1 = r - a * a * r - q * b * b;
+    (-c1 + (c1 * c1 + 4.0 * b * b * q * r).sqrt()) / (2.0 * b * b)
+}
+
+#[test]
+fn scalar_dare_matches_the_quadratic_root() {
+    for (a, b, q, r, n) in [
+        (0.9, 1.0, 1.0, 1.0, 0.0),
+        (1.2, 0.5, 2.0, 0.1, 0.0), // open-loop unstable
+        (0.99, 0.01, 3.0, 1e-4, 1e-3),
+        (1.05, 2.0, 0.5, 1.0, -0.3),
+    ] {
+        let (p, iterations) = solve_dare(&scalar(a), &scalar(b), &scalar(q), &scalar(r), &scalar(n)).unwrap();
+        let exact = scalar_dare(a, b, q, r, n);
+        assert_relative_eq!(p[(0, 0)], exact, max_relative = 1e-12);
+        assert!(iterations < 40, "{iterations}");
+        let residual = dare_residual(&scalar(a), &scalar(b), &scalar(q), &scalar(r), &scalar(n), &p);
+        assert!(residual < 1e-12, "{residual}");
+    }
+}
+
+#[test]
+fn dare_without_solution_is_a_clear_error() {
+    // a = 2 is unstable and b = 0 cannot stabilise it: P grows without bound.
+    let err = solve_dare(&scalar(2.0), &scalar(0.0), &scalar(1.0), &scalar(1.0), &scalar(0.0)).unwrap_err();
+    assert!(matches!(&err, Error::Numerical { field, .. } if field == "lqr"), "{err}");
+    assert!(err.to_string().contains("Riccati"), "{err}");
+    let err = solve_dare(&scalar(0.5), &scalar(1.0), &scalar(1.0), &scalar(0.0), &scalar(0.0)).unwrap_err();
+    assert!(err.to_string().contains("positive definite"), "{err}");
+}
+
+fn dyn_of<const R: usize, const C: usize>(m: &nalgebra::SMatrix<f64, R, C>) -> DMatrix<f64> {
+    DMatrix::from_fn(R, C, |i, j| m[(i, j)])
+}
+
+#[test]
+fn half_car_design_solves_its_riccati_equation() {
+    for period in [1e-3, 2e-3, 5e-3, 1e-2] {
+        let d = design(&Params::default(), &LqrParams::default(), period).unwrap();
+        let residual = dare_residual(
+            &dyn_of(&d.ad),
+            &dyn_of(&d.bd),
+            &dyn_of(&d.qd),
+            &dyn_of(&d.rd),
+            &dyn_of(&d.nd),
+            &dyn_of(&d.p),
+        );
+        assert!(residual < 1e-9, "period {period}: residual {residual}");
+        // The gain is the Riccati gain, the closed loop stable.
+        let k = (d.rd + d.bd.transpose() * d.p * d.bd).try_inverse().unwrap()
+            * (d.bd.transpose() * d.p * d.ad + d.nd.transpose());
+        assert_relative_eq!(k, d.k, max_relative = 1e-9);
+        let radius = (d.ad - d.bd * d.k).complex_eigenvalues().iter().map(|l| l.norm()).fold(0.0, f64::max);
+        assert!(radius < 1.0);
+        // The slowest closed-loop mode is the uncontrollable road, exp(−ω0 T).
+        assert_relative_eq!(radius, (-d.omega0 * period).exp(), max_relative = 1e-9);
+        assert_relative_eq!(
+            d.omega0,
+            2.0 * std::f64::consts::PI * ISO_N00 * 60.0 / 3.6,
+            max_relative = 1e-12
+        );
+    }
+}
+
+#[test]
+fn defaults_are_the_env_reward_weights_and_are_validated() {
+    let w = RewardWeights::default();
+    assert_eq!(LqrParams::default(), LqrParams::from_reward(&w));
+    assert_eq!(LqrParams::default().effort, w.effort);
+    for (bad, field) in [
+        (LqrParams { effort: 0.0, ..LqrParams::default() }, "lqr_weight_effort"),
+        (LqrParams { tire_load: -1.0, ..LqrParams::default() }, "lqr_weight_tire_load"),
+        (LqrParams { speed_mps: f64::NAN, ..LqrParams::default() }, "lqr_speed_mps"),
+    ] {
+        assert!(matches!(bad.validate(), Err(Error::OutOfRange { field: f, .. }) if f == field));
+    }
+}
+
+fn car(params: Params, speed: f64, seed: u64) -> Car {
+    let road = RoadSpec::iso8608("B", speed).unwrap();
+    let mut car = Car::new(params, &road, Fault::default(), 1e-3, seed).unwrap();
+    for _ in 0..321 {
+        car.step([0.0; 2]);
+    }
+    car
+}
+
+fn expected(car: &Car, k: &nalgebra::SMatrix<f64, 2, LQR_STATES>) -> [f64; 2] {
+    let (x, road) = (car.state(), car.last().road);
+    let z = SVector::<f64, LQR_STATES>::from_fn(|i, _| if i < 8 { x[i] } else { road[i - 8] });
+    let u = -(k * z);
+    [u[0], u[1]]
+}
+
+#[test]
+fn controller_commands_minus_k_z_and_redesigns_for_the_car() {
+    let period = 2e-3;
+    let mut ctrl = ControllerConfig::defaults(ControllerKind::Lqr).build(period).unwrap();
+    let base = design(&Params::default(), &LqrParams::default(), period).unwrap();
+    let c = car(Params::default(), 60.0 / 3.6, 0);
+    let u = ctrl.command(&c);
+    assert_eq!(u, expected(&c, &base.k));
+    assert!(u[0].abs() > 1.0);
+
+    // Another car (domain randomisation): heavier and at 20 m/s.
+    let heavy = Params { body_mass: 700.0, ..Params::default() };
+    let c2 = car(heavy.clone(), 20.0, 1);
+    let redesigned = design(&heavy, &LqrParams { speed_mps: 20.0, ..LqrParams::default() }, period).unwrap();
+    assert_eq!(ctrl.command(&c2), expected(&c2, &redesigned.k));
+    assert_ne!(redesigned.k, base.k);
+    // And back.
+    assert_eq!(ctrl.command(&c), expected(&c, &base.k));
+
+    let mut direct = Lqr::new(LqrParams::default(), period).unwrap();
+    assert_eq!(direct.gain(), &base.k);
+    ctrl.reset();
+    direct.reset();
+    assert_eq!(direct.command(&c), ctrl.command(&c));
+}
+
+#[test]
+fn bad_design_inputs_name_the_field() {
+    let err = design(&Params::default(), &LqrParams::default(), 0.0).unwrap_err();
+    assert!(err.to_string().contains("control_period"), "{err}");
+    let err = ControllerConfig {
+        lqr: LqrParams { effort: -1.0, ..LqrParams::default() },
+        ..ControllerConfig::defaults(ControllerKind::Lqr)
+    }
+    .build(1e-3)
+    .err()
+    .unwrap();
+    assert!(err.to_string().contains("lqr_weight_effort"), "{err}");
+}
