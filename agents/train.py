@@ -1,6 +1,6 @@
 """Train a stable-baselines3 agent: a thin call to ``halfcar-gym train`` (see its --help).
 
-    .venv/bin/python agents/train.py --algo sac --action-mode force --faults curriculum --seed 0
+.venv/bin/python agents/train.py --algo sac --action-mode force --faults curriculum --seed 0
 """
 
 import sys

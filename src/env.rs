@@ -29,6 +29,7 @@
 //! | `preview = K`: +K | road height `j·spacing` ahead of the front wheel minus the height under it, j = 1..K | m | 0.05 |
 //! | `observe_fault`: +2 | actuator effectiveness front, rear | – | 1 |
 //! | `observe_state` (privileged): +3 | tire deflection front, rear `zu − zg`; road height rear minus front `zg2 − zg1` | m | 0.01, 0.01, 0.05 |
+//! | `residual_on`: +2 | the base controller's forces of the last control period, front, rear | N | `residual_scale · force_limit` |
 //!
 //! With `observe_state` the observation holds the whole plant state up to a common vertical
 //! translation (which no cost term sees): the rates, the suspension and tire deflections and the
@@ -312,6 +313,7 @@ impl EnvConfig {
             + self.preview
             + if self.observe_fault { 2 } else { 0 }
             + if self.observe_state { 3 } else { 0 }
+            + if self.residual_on.is_some() { 2 } else { 0 }
     }
 
     /// Names of the observation entries, in order.
@@ -342,6 +344,9 @@ impl EnvConfig {
         }
         if self.observe_state {
             names.extend(["tire_defl_front", "tire_defl_rear", "road_slope"].map(String::from));
+        }
+        if self.residual_on.is_some() {
+            names.extend(["base_force_front", "base_force_rear"].map(String::from));
         }
         names
     }
@@ -438,6 +443,8 @@ pub struct EnvCar {
     /// The residual base controller ([`EnvConfig::residual_on`]).
     base: Option<Box<dyn Controller>>,
     last_action: [f64; 2],
+    /// The residual base's forces of the last control period, N.
+    last_base: [f64; 2],
     steps: u32,
     needs_reset: bool,
     diverged: bool,
@@ -481,6 +488,7 @@ impl EnvCar {
             law,
             base,
             last_action: [0.0; 2],
+            last_base: [0.0; 2],
             steps: 0,
             needs_reset: false,
             diverged: false,
@@ -599,6 +607,7 @@ impl EnvCar {
         }
         self.episodes = self.episodes.wrapping_add(1);
         self.last_action = [0.0; 2];
+        self.last_base = [0.0; 2];
         self.steps = 0;
         self.needs_reset = false;
         self.diverged = false;
@@ -664,6 +673,7 @@ impl EnvCar {
                 None => [a[0] * force_limit, a[1] * force_limit],
                 Some(base) => {
                     let u = base.command(&self.car);
+                    self.last_base = u;
                     let r = cfg.residual_scale * force_limit;
                     [u[0] + a[0] * r, u[1] + a[1] * r].map(|v| if v.is_finite() { v } else { 0.0 })
                 }
@@ -759,6 +769,12 @@ impl EnvCar {
             out[at] = scaled(x[WHEEL_FRONT] - road[0], 0.01);
             out[at + 1] = scaled(x[WHEEL_REAR] - road[1], 0.01);
             out[at + 2] = scaled(road[1] - road[0], 0.05);
+            at += 3;
+        }
+        if cfg.residual_on.is_some() {
+            let unit = cfg.residual_scale * self.car.params().force_limit;
+            out[at] = scaled(self.last_base[0], unit);
+            out[at + 1] = scaled(self.last_base[1], unit);
         }
     }
 

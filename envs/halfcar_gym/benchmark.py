@@ -15,7 +15,8 @@ Setting. The env is the benchmark env (``_registration.BENCHMARK_ENV_ID``,
 ``BENCHMARK_GAIN_ENV_ID``): ``BENCHMARK_KWARGS`` of ``_registration`` (control
 every 2 ms), each scenario's road, faults and parameters, an episode of the scenario's duration,
 ``terminate_on_travel=False`` (so every run lasts the whole duration and no termination penalty
-enters the cost), no domain randomisation, the env's default reward weights for everyone.
+enters the cost), no domain randomisation, and the benchmark env's reward
+(``BENCHMARK_KWARGS["reward_weights"]``) for everyone, agents trained on another reward included.
 The main control period is 2 ms; every policy is also run at 10 ms (``periods``).
 
 Policies (labels):
@@ -26,7 +27,7 @@ Policies (labels):
   ``psftc`` (``ReferencePolicy(env, "smc", params)`` with the tuned parameters of
   :func:`halfcar_gym.tuning.load_baseline`);
 * gain mode: ``rbf_gain`` (:class:`~halfcar_gym.RbfGainScheduler`) and the best constant gains
-  ``const_gain(a_h, a_p)``: a G × G grid (``const_gain_grid``, default 5) over both gain actions
+  ``const_gain(a_h, a_p)``: a G × G grid (``const_gain_grid_size``, default 5) over both gain actions
   in [-1, 1]², each on the healthy class B scenario (5 s) with the tuning seeds 900..903
   (disjoint from the suites' seeds), the lowest mean cost kept, per control period; the grid is
   cached in ``DIR/const_gain_grid.json``;
@@ -68,6 +69,7 @@ from typing import Any
 
 import numpy as np
 
+from . import _registration
 from . import evaluate as ev
 from . import scenarios as _scenarios
 from ._core import CONTROLLER_NAMES, FAULT_KIND_NAMES, INDICATORS
@@ -151,6 +153,11 @@ class Entry:
     kind: str = "baseline"
     meta: dict[str, Any] = field(default_factory=dict)
     path: Path | None = None
+    env_id: str | None = None
+
+    def __post_init__(self) -> None:
+        if self.env_id is None:
+            self.env_id = env_id_of(self.mode)
 
 
 def _reference(name: str, params: Mapping[str, Any] | None = None) -> Callable[[Any], ReferencePolicy]:
@@ -165,8 +172,14 @@ def _rbf_gain(env: Any) -> RbfGainScheduler:
     return RbfGainScheduler(env)
 
 
-#: The benchmark's cost is the env's default reward, whatever an agent was trained with.
-_COST = {"reward_weights": None}
+#: The benchmark's cost is the benchmark env's reward (``BENCHMARK_KWARGS["reward_weights"]``),
+#: whatever an agent was trained with.
+_COST = {"reward_weights": _registration.BENCHMARK_KWARGS.get("reward_weights")}
+
+
+def env_id_of(mode: str) -> str:
+    """The registered benchmark env of an action mode."""
+    return _registration.BENCHMARK_GAIN_ENV_ID if mode == "gain" else _registration.BENCHMARK_ENV_ID
 
 
 def baseline_entries(names: Sequence[str], const_gains: tuple[float, float] | None = None) -> list[Entry]:
@@ -235,12 +248,24 @@ def agent_entries(agents: Any) -> tuple[list[Entry], dict[str, str]]:
         if label in DEFAULT_POLICIES or any(e.label == label for e in out):
             label = f"agent:{label}"
         mode = str(kw.get("action_mode", getattr(obj, "action_mode", "force")))
-        from ._registration import BENCHMARK_KWARGS
-
-        period = float(kw.get("control_period", BENCHMARK_KWARGS["control_period"]))
+        period = float(kw.get("control_period", _registration.BENCHMARK_KWARGS["control_period"]))
         path = getattr(obj, "path", None)
+        import gymnasium
+
+        own_id = getattr(obj, "env_id", None) or meta.get("env_id")
+        env_id = own_id if own_id in gymnasium.registry else env_id_of(mode)
         out.append(
-            Entry(label, mode, obj, dict(_COST), period, "agent", meta, None if path is None else Path(path))
+            Entry(
+                label,
+                mode,
+                obj,
+                dict(_COST),
+                period,
+                "agent",
+                meta,
+                None if path is None else Path(path),
+                env_id,
+            )
         )
     return out, failed
 
@@ -328,8 +353,13 @@ def _tuning_scenario(duration: float = TUNING_DURATION) -> Scenario:
 def _mean_cost(
     spec: Any, period: float, seeds: Sequence[int], overrides: Mapping[str, Any]
 ) -> dict[str, float]:
+    mode = str(overrides.get("action_mode", "force"))
     runs = ev.run_env(
-        spec, [(_tuning_scenario(), list(seeds))], control_period=period, env_overrides=dict(overrides)
+        spec,
+        [(_tuning_scenario(), list(seeds))],
+        control_period=period,
+        env_overrides=dict(overrides),
+        env_id=env_id_of(mode),
     )[0]
     return {m: float(np.mean([r[m] for r in runs])) for m in ("cost", *INDICATORS)}
 
@@ -353,6 +383,8 @@ def const_gain_grid(
         "seeds": [int(s) for s in seeds],
         "duration": TUNING_DURATION,
         "scenario": f"paper-healthy v{_scenarios.load('paper-healthy').version}/{_tuning_scenario().name}",
+        "reward_weights": _COST["reward_weights"],
+        "env_id": env_id_of("gain"),
     }
     stored: list[dict[str, Any]] = []
     path = Path(cache) if cache is not None else None
@@ -380,7 +412,7 @@ def const_gain_grid(
 
 
 def skyhook_grid(
-    c_values: Sequence[float] = (0, 500, 1000, 1500, 2000, 3000, 4000, 5000, 6000, 8000),
+    c_values: Sequence[float] = (0, 500, 1000, 1500, 2000, 2500, 3000, 4000, 6000, 8000),
     *,
     period: float = DEFAULT_PERIODS[0],
     seeds: Sequence[int] = TUNING_SEEDS,
@@ -499,7 +531,8 @@ class BenchmarkResult:
         return (
             f"{suite} v{s.version} at {period * 1e3:g} ms control: {len(s.scenarios)} scenario(s) × seeds "
             f"{seed_txt}, {s.duration:g} s each, native vector env ({setting} setting); "
-            "mean ± 95 % CI (Student t) over runs; cost = mean −reward per control period; "
+            "mean ± 95 % CI (Student t) over runs; cost = mean −reward per control period (benchmark "
+            "reward); "
             f"cost / passive = paired ratio; Δ = paired change vs {REFERENCE} (negative = lower)"
         )
 
@@ -705,7 +738,7 @@ def run(
     if policies is None:
         names = [p for p in DEFAULT_POLICIES if p != "lqr" or "lqr" in CONTROLLER_NAMES]
     else:
-        names = list(policies)
+        names = list(dict.fromkeys(policies))
     agent_list, failed = agent_entries(agents)
     # Validate the names before any long run.
     baseline_entries([n for n in names if n != "const_gain"])
@@ -750,6 +783,7 @@ def run(
                         [(sc, sr.seeds) for sr, sc in jobs],
                         control_period=p,
                         env_overrides=e.env_overrides,
+                        env_id=e.env_id,
                     )
                 except ValueError as err:
                     if e.kind != "agent":
@@ -902,7 +936,12 @@ def _series(result: BenchmarkResult, candidates: list[Entry]) -> dict[str, dict[
     for e in picks:
         p = e.period if e.kind == "agent" else main
         r = ev.run_env(
-            e.spec, [(sc, [seed])], control_period=p, env_overrides=e.env_overrides, record=("body_acc",)
+            e.spec,
+            [(sc, [seed])],
+            control_period=p,
+            env_overrides=e.env_overrides,
+            env_id=e.env_id,
+            record=("body_acc",),
         )[0][0]
         out[e.label] = {**r["series"], "period": p, "scenario": sc.name, "suite": sr.name, "seed": seed}
     return out

@@ -31,8 +31,8 @@ has that attribute (a dict, e.g. a shipped agent's: ``action_mode``, ``control_p
 scenario's road, faults, params, ``dt`` and episode length, domain randomisation off. The control
 period is the policy's ``env_kwargs["control_period"]`` if it has one (the scenario's duration
 must then be a multiple of it), else ``env_control_period``; the env id the policy's ``env_id``
-if it has one and it is registered, else the benchmark env (``_registration.BENCHMARK_ENV_ID``);
-the kwargs above override the registered ones, so any halfcar_gym id gives the same env.
+if it has one and it is registered, else ``halfcar_gym/HalfCar-v0``; the kwargs above override
+the registered ones (a registered id brings only its other defaults, e.g. the reward weights).
 
 Statistics, per policy, scenario and metric over the seeds (``n`` runs): mean, sample standard
 deviation, the 95 % confidence interval of the mean with Student's t (``t_{0.975, n-1} s/√n``),
@@ -312,7 +312,7 @@ def env_settings(
             kw[key] = default
     from . import _registration
 
-    default_id = getattr(_registration, "BENCHMARK_ENV_ID", _registration.ENV_ID)
+    default_id = _registration.ENV_ID
     if env_id is None:
         import gymnasium
 

@@ -162,26 +162,28 @@ class SkyhookPolicy:
     action is ``u / force_limit`` clipped to [-1, 1]. ``a``, ``b`` and ``force_limit`` come from
     :func:`halfcar_gym.default_params` with ``params`` overrides.
 
-    Default ``c_sky`` (N·s/m): the smallest mean episode cost (mean −reward per control period) of
-    a grid on the benchmark env (``halfcar_gym/HalfCarBench-v0``: control every 2 ms, 5 s, ISO 8608
-    class B at 60 km/h, healthy) over seeds 900..903 (disjoint from the benchmark's suite seeds);
-    ``c_sky = 0`` is the passive car. The cost is flat from 4000 to 6000::
+    Default ``c_sky`` (N·s/m): the smallest mean episode cost (mean −reward per control period,
+    the benchmark env's reward ``BENCHMARK_KWARGS["reward_weights"]``) of a grid on the benchmark
+    env (``halfcar_gym._registration.BENCHMARK_ENV_ID``: control every 2 ms, 5 s, ISO 8608 class B
+    at 60 km/h, healthy) over seeds 900..903 (disjoint from the benchmark's suite seeds);
+    ``c_sky = 0`` is the passive car. The cost is flat from 2000 to 3000::
 
         .venv/bin/python -c "from halfcar_gym.benchmark import skyhook_grid; skyhook_grid()"
-        c_sky         0    500   1000   1500   2000   3000   4000   5000   6000   8000
-        cost     0.5045 0.4791 0.4648 0.4561 0.4506 0.4448 0.4426 0.4421 0.4425 0.4450
-        body_acc 0.6310 0.6132 0.6027 0.5962 0.5918 0.5869 0.5846 0.5835 0.5831 0.5832
+        c_sky         0    500   1000   1500   2000   2500   3000   4000   6000   8000
+        cost     1.0754 1.0051 0.9710 0.9547 0.9481 0.9473 0.9502 0.9624 0.9988 1.0410
+        body_acc 0.6310 0.6132 0.6027 0.5962 0.5918 0.5889 0.5869 0.5846 0.5831 0.5832
 
     Skyhook only adds damping to the body's absolute motion and cannot remove what the passive
-    damper transmits from the wheels: at its best here it lowers body acceleration by 8 % and the
-    cost by 12 % against passive.
+    damper transmits from the wheels: at its best here it lowers the cost by 12 % and body
+    acceleration by 7 % against passive (more damping lowers body acceleration a little more but
+    costs deflection and tire load).
 
     Args:
         c_sky: skyhook damping per corner, N·s/m (>= 0).
         params: overrides of ``default_params()`` (``a``, ``b``, ``force_limit``).
     """
 
-    DEFAULT_C_SKY = 5000.0
+    DEFAULT_C_SKY = 2500.0
 
     def __init__(self, c_sky: float = DEFAULT_C_SKY, params: Mapping[str, Any] | None = None):
         c = float(c_sky)

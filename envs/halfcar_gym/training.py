@@ -145,7 +145,9 @@ def env_kwargs_to_json(kwargs: Mapping[str, Any]) -> dict[str, Any]:
         elif v is None or isinstance(v, (bool, int, float, str, list, tuple, dict)):
             out[k] = list(v) if isinstance(v, tuple) else v
         else:
-            raise ValueError(f"env kwarg {k} = {v!r}: only numbers, strings, dicts and FaultSampler are saved")
+            raise ValueError(
+                f"env kwarg {k} = {v!r}: only numbers, strings, dicts and FaultSampler are saved"
+            )
     return out
 
 
@@ -217,7 +219,9 @@ def make_sb3_env(env_id: str, n_envs: int, env_kwargs: Mapping[str, Any], seed: 
 
     from .sb3 import to_sb3
 
-    venv = to_sb3(gym.make_vec(env_id, num_envs=n_envs, vectorization_mode="vector_entry_point", **env_kwargs))
+    venv = to_sb3(
+        gym.make_vec(env_id, num_envs=n_envs, vectorization_mode="vector_entry_point", **env_kwargs)
+    )
     venv.seed(seed)
     return venv
 
@@ -326,8 +330,12 @@ def train(
             deterministic=True,
             verbose=0,
         ),
-        CheckpointCallback(save_freq=max(1, total // max(checkpoints, 1) // n_envs), save_path=str(out / "checkpoints"),
-                           name_prefix="model", save_vecnormalize=norm is not None),  # fmt: skip
+        CheckpointCallback(
+            save_freq=max(1, total // max(checkpoints, 1) // n_envs),
+            save_path=str(out / "checkpoints"),
+            name_prefix="model",
+            save_vecnormalize=norm is not None,
+        ),  # fmt: skip
     ]
     if with_faults:
         callbacks.append(FaultCurriculumCallback(LinearSchedule(0.0, 1.0, steps=max(total // 2, 1))))

@@ -13,7 +13,7 @@ import pytest
 import halfcar_gym as hg
 from halfcar_gym import benchmark
 from halfcar_gym import evaluate as ev
-from halfcar_gym._registration import BENCHMARK_ENV_ID
+from halfcar_gym._registration import BENCHMARK_ENV_ID, BENCHMARK_GAIN_ENV_ID
 from halfcar_gym.policies import ConstantGainPolicy, SkyhookPolicy
 
 pytest.importorskip("matplotlib")
@@ -51,9 +51,11 @@ class ZeroAgent:
 
 
 def _hand_cost(sc, seeds, period, action=(0.0, 0.0), mode="force"):
-    """Mean over the seeds of the mean −reward per control period, by hand."""
-    kw = sc.env_kwargs(period, terminate_on_travel=False, action_mode=mode)
-    env = gym.make_vec(BENCHMARK_ENV_ID, num_envs=len(seeds), vectorization_mode="vector_entry_point", **kw)
+    """Mean over the seeds of the mean −reward per control period of the registered benchmark env
+    (its own reward weights), by hand."""
+    kw = sc.env_kwargs(period)
+    env_id = BENCHMARK_GAIN_ENV_ID if mode == "gain" else BENCHMARK_ENV_ID
+    env = gym.make_vec(env_id, num_envs=len(seeds), vectorization_mode="vector_entry_point", **kw)
     env.reset(seed=seeds[0])
     total = np.zeros(len(seeds))
     a = np.tile(np.asarray(action, dtype=np.float32), (len(seeds), 1))
@@ -228,9 +230,9 @@ def test_constant_gain_policy():
     for bad in [(1.5, 0.0), (0.0,), (math.nan, 0.0)]:
         with pytest.raises(ValueError, match="gains"):
             ConstantGainPolicy(bad)
-    # Drives a gain-mode env (its env_kwargs) and equals the hand loop.
+    # Drives a gain-mode env (its env_kwargs: even given the force-mode id) and equals the hand loop.
     sc = replace(hg.scenarios.load("paper-healthy")[0], duration=0.5)
-    runs = ev.run_env(pol, [(sc, [0, 1])], control_period=0.01)[0]
+    runs = ev.run_env(pol, [(sc, [0, 1])], control_period=0.01, env_id=BENCHMARK_ENV_ID)[0]
     assert np.mean([r["cost"] for r in runs]) == pytest.approx(
         _hand_cost(sc, [0, 1], 0.01, (0.5, -1.0), "gain")
     )

@@ -12,7 +12,7 @@ import scipy.stats
 
 import halfcar_gym as hg
 from halfcar_gym import evaluate as ev
-from halfcar_gym._registration import BENCHMARK_ENV_ID
+from halfcar_gym._registration import ENV_ID
 from halfcar_gym.scenarios import Scenario
 
 
@@ -150,7 +150,7 @@ def test_cost_of_predict_policy_matches_hand_loop():
     sky = hg.policies.SkyhookPolicy(3000.0)
     table = ev.evaluate({"sky": sky, "smc": "smc"}, [sc], seeds=[3, 4], env_control_period=0.01)
     kw = sc.env_kwargs(0.01, terminate_on_travel=False)
-    env = gym.make_vec(BENCHMARK_ENV_ID, num_envs=2, vectorization_mode="vector_entry_point", **kw)
+    env = gym.make_vec(ENV_ID, num_envs=2, vectorization_mode="vector_entry_point", **kw)
     obs, _ = env.reset(seed=3)
     rewards = []
     for _ in range(kw["max_episode_steps"]):
@@ -200,7 +200,7 @@ def test_policy_env_kwargs_and_env_overrides():
     assert kw["observe"] == "state" and kw["control_period"] == 0.005 and kw["max_episode_steps"] == 100
     assert kw["terminate_on_travel"] is False and kw["randomisation"] is None and kw["road"] is sc.road
     assert kw["reward_weights"] == {"body_acc": 3.0}  # the policy's reward, unless overridden
-    assert eid == BENCHMARK_ENV_ID
+    assert eid == ENV_ID
     # Its cost follows its own reward weights; env_overrides replace them.
     zero = _Recorder({})
     t2 = ev.evaluate(

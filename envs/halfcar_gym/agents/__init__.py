@@ -40,7 +40,9 @@ def list() -> builtins.list[str]:  # noqa: A001 - the issue's API name
     root = _root()
     if not root.is_dir():
         return []
-    return sorted(p.name for p in root.iterdir() if (p / "meta.json").is_file() and (p / "model.zip").is_file())
+    return sorted(
+        p.name for p in root.iterdir() if (p / "meta.json").is_file() and (p / "model.zip").is_file()
+    )
 
 
 class Agent:
