@@ -3,7 +3,7 @@
 * ``halfcar_gym/HalfCar-v0``: the env with its keyword defaults (force mode, control every 10 ms,
   1000-step episodes).
 * ``halfcar_gym/HalfCarBench-v0`` and ``halfcar_gym/HalfCarGainBench-v0``: the benchmark setting in force and
-  gain mode, :data:`BENCHMARK_KWARGS` (control every 2 ms, 5 s episodes); docs/api.md says why.
+  gain mode, :data:`BENCHMARK_KWARGS` (control every 10 ms, 5 s episodes, balanced reward); docs/api.md says why.
 """
 
 import gymnasium
@@ -25,13 +25,14 @@ BENCHMARK_REWARD_WEIGHTS = {
     "effort": 0.01,
 }
 
-#: The benchmark's main setting: control every 2 ms, 5 s episodes of 2500 control periods, the
-#: balanced reward above, and no termination at the bump stop (beyond the travel limit the
-#: deflection term costs ≥ 40 per step, ×40 the passive car's whole cost, and an evaluation run
-#: reports travel hits).
+#: The benchmark's main setting: control every 10 ms (under this reward the full-state LQR is as
+#: good at 10 ms as at 2 ms, 0.852 vs 0.849 × passive, and PPO learns at 10 ms but not at 2 ms),
+#: 5 s episodes of 500 control periods, the balanced reward above, and no termination at the bump
+#: stop (beyond the travel limit the deflection term costs ≥ 40 per step, ×40 the passive car's
+#: whole cost, and an evaluation run reports travel hits).
 BENCHMARK_KWARGS = {
-    "control_period": 0.002,
-    "max_episode_steps": 2500,
+    "control_period": 0.01,
+    "max_episode_steps": 500,
     "reward_weights": BENCHMARK_REWARD_WEIGHTS,
     "terminate_on_travel": False,
 }

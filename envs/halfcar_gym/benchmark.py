@@ -2,22 +2,22 @@
 same cars, roads and faults, through the same native vector env, so that every one has the same
 episode cost.
 
-    halfcar-gym benchmark [--quick] [--suite a,b] [--out DIR] [--periods 0.002,0.01] [--seeds N]
+    halfcar-gym benchmark [--quick] [--suite a,b] [--out DIR] [--periods 0.01,0.002] [--seeds N]
                           [--agents a,b|all|none] [--policies a,b] [--duration S] [--no-figures]
 
     >>> from halfcar_gym import benchmark
     >>> result = benchmark.run(["paper-healthy"], seeds=[0, 1], duration=1.0, agents=None)
-    >>> print(result.markdown(0.002, "paper-healthy"))
+    >>> print(result.markdown(0.01, "paper-healthy"))
     >>> benchmark.write(result, "benchmark-results")
 
 Setting. The env is the benchmark env (``_registration.BENCHMARK_ENV_ID``,
 ``halfcar_gym/HalfCarBench-v0``; gain mode: the same env with ``action_mode="gain"``, i.e.
 ``BENCHMARK_GAIN_ENV_ID``): ``BENCHMARK_KWARGS`` of ``_registration`` (control
-every 2 ms), each scenario's road, faults and parameters, an episode of the scenario's duration,
+every 10 ms), each scenario's road, faults and parameters, an episode of the scenario's duration,
 ``terminate_on_travel=False`` (so every run lasts the whole duration and no termination penalty
 enters the cost), no domain randomisation, and the benchmark env's reward
 (``BENCHMARK_KWARGS["reward_weights"]``) for everyone, agents trained on another reward included.
-The main control period is 2 ms; every policy is also run at 10 ms (``periods``).
+The main control period is 10 ms; every policy is also run at 2 ms (``periods``).
 
 Policies (labels):
 
@@ -90,7 +90,7 @@ __all__ = [
 
 DEFAULT_SUITES: tuple[str, ...] = ("paper-healthy", "paper-fault", "random-faults")
 #: Control periods, s; the first is the main one (printed, plotted).
-DEFAULT_PERIODS: tuple[float, ...] = (0.002, 0.01)
+DEFAULT_PERIODS: tuple[float, ...] = (0.01, 0.002)
 #: The reference of the paired change, and the normaliser of the ratio column.
 REFERENCE = "rbf_fosmc_ftc"
 PASSIVE = "passive"

@@ -2,7 +2,7 @@
 
     halfcar-gym paper [--seeds N] [--out DIR] [--retune] [--quick] [--duration S] [--no-figures]
     halfcar-gym evaluate --suite NAME --controllers a,b[,...] [--seeds N] [--baseline NAME] [--csv PATH]
-    halfcar-gym benchmark [--quick] [--suite a,b] [--out DIR] [--periods 0.002,0.01] [--seeds N]
+    halfcar-gym benchmark [--quick] [--suite a,b] [--out DIR] [--periods 0.01,0.002] [--seeds N]
                           [--agents a,b|all|none] [--policies a,b] [--duration S] [--no-figures]
     halfcar-gym train --algo {ppo,sac,td3,tqc} --action-mode {force,gain} [--faults {none,curriculum}]
                       [--exclude-kinds a,b] [--observe {state,sensors}] [--timesteps N] [--seed S]
@@ -256,7 +256,7 @@ def _periods(text: str) -> list[float]:
         out = [float(x) for x in _csv_list(text)]
     except ValueError:
         raise argparse.ArgumentTypeError(
-            f"{text!r}: expected comma-separated periods in s (0.002,0.01)"
+            f"{text!r}: expected comma-separated periods in s (0.01,0.002)"
         ) from None
     if not out or any(not (p > 0 and math.isfinite(p)) for p in out):
         raise argparse.ArgumentTypeError(f"{text!r}: expected control periods > 0 (s)")
@@ -316,6 +316,7 @@ def train_cmd(args: argparse.Namespace, argv: Sequence[str] | None) -> int:
         seed=args.seed,
         out=args.out,
         conf=args.conf,
+        env_kwargs=None if args.residual_on is None else {"residual_on": args.residual_on},
         progress=not args.no_progress,
         command=" ".join(["halfcar-gym", *(sys.argv[1:] if argv is None else argv)]),
     )
@@ -383,8 +384,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     b.add_argument(
         "--periods",
         type=_periods,
-        default=[0.002, 0.01],
-        help="comma-separated control periods in s, the first the main one (default 0.002,0.01)",
+        default=[0.01, 0.002],
+        help="comma-separated control periods in s, the first the main one (default 0.01,0.002)",
     )
     b.add_argument(
         "--seeds", type=int, default=None, help="seeds 0..N-1 for every suite (default: the suites')"
@@ -418,7 +419,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         "--faults",
         default="none",
         choices=("none", "curriculum"),
-        help="healthy, or random faults whose severity rises 0 -> 1 over the first half (default none)",
+        help="healthy, or random faults whose severity rises 0 -> 1 over the first third (default none)",
     )
     t.add_argument(
         "--exclude-kinds", default="", help="comma-separated fault kinds the curriculum never draws"
@@ -432,6 +433,11 @@ def main(argv: Sequence[str] | None = None) -> int:
         "--out", default=None, help="output directory (default runs/<algo>-<mode>-<faults>-s<seed>)"
     )
     t.add_argument("--conf", default=None, help="RL Zoo YAML (default agents/hyperparams/<algo>.yml)")
+    t.add_argument(
+        "--residual-on",
+        default=None,
+        help="force mode: learn a residual on this reference controller (e.g. lqr; env residual_on)",
+    )
     t.add_argument("--no-progress", action="store_true", help="no progress bar")
     args = ap.parse_args(argv)
     if getattr(args, "seeds", None) is not None and args.seeds < 1:

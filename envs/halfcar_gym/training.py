@@ -14,7 +14,7 @@
   seeds (0..99), so no training or model-selection episode shares a road with the benchmark.
 * Fault curriculum (``faults="curriculum"``): a :class:`~halfcar_gym.FaultSampler` whose severity a
   :class:`~halfcar_gym.curriculum.FaultCurriculumCallback` raises linearly from 0 to 1 over the
-  first half of training; ``exclude_kinds`` removes kinds (held-out fault kinds).
+  first third of training; ``exclude_kinds`` removes kinds (held-out fault kinds).
 * Written to ``out``: ``model.zip``, ``vecnormalize.pkl``, ``meta.json`` (command, algo, env id,
   env kwargs, hyper-parameters, seed, steps, wall time, share of wall time spent in the env),
   ``evaluations.npz`` (learning curve on the held-out evaluation cars), TensorBoard logs in ``tb/``
@@ -338,7 +338,7 @@ def train(
         ),  # fmt: skip
     ]
     if with_faults:
-        callbacks.append(FaultCurriculumCallback(LinearSchedule(0.0, 1.0, steps=max(total // 2, 1))))
+        callbacks.append(FaultCurriculumCallback(LinearSchedule(0.0, 1.0, steps=max(total // 3, 1))))
     start = time.perf_counter()
     model.learn(total_timesteps=total, callback=CallbackList(callbacks), progress_bar=progress,
                 tb_log_name=f"{algo}-{action_mode}-{faults}-s{seed}")  # fmt: skip

@@ -1,0 +1,24 @@
+#!/usr/bin/env bash
+# Trains every shipped agent (and the extra training seeds docs/results.md reports), two runs at a
+# time on a 2-core machine, then copies the seed-0 runs into the package (agents/ship.py).
+# Seed 0 ships whatever it scores: no selection among seeds. Usage: bash agents/train_shipped.sh
+set -euo pipefail
+cd "$(dirname "$0")/.."
+export OMP_NUM_THREADS=1 MKL_NUM_THREADS=1
+HG=.venv/bin/halfcar-gym
+mkdir -p runs
+run() {  # name seed args...
+  local name=$1 seed=$2; shift 2
+  $HG train "$@" --seed "$seed" --out "runs/$name-s$seed" --no-progress > "runs/$name-s$seed.log" 2>&1
+  tail -1 "runs/$name-s$seed.log"
+}
+run ppo-force-healthy 0 --algo ppo --action-mode force & run ppo-force-curriculum 0 --algo ppo --action-mode force --faults curriculum & wait
+run ppo-gain-healthy 0 --algo ppo --action-mode gain & run ppo-gain-curriculum 0 --algo ppo --action-mode gain --faults curriculum & wait
+run ppo-force-curriculum-no-stuck 0 --algo ppo --action-mode force --faults curriculum --exclude-kinds stuck &
+run ppo-residual-lqr-curriculum 0 --algo ppo --action-mode force --faults curriculum --residual-on lqr & wait
+run ppo-force-healthy 1 --algo ppo --action-mode force & run ppo-force-curriculum 1 --algo ppo --action-mode force --faults curriculum & wait
+run ppo-force-healthy 2 --algo ppo --action-mode force & run ppo-force-curriculum 2 --algo ppo --action-mode force --faults curriculum & wait
+for name in ppo-force-healthy ppo-force-curriculum ppo-gain-healthy ppo-gain-curriculum \
+            ppo-force-curriculum-no-stuck ppo-residual-lqr-curriculum; do
+  .venv/bin/python agents/ship.py "runs/$name-s0" "$name"
+done
