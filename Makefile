@@ -4,7 +4,7 @@ PY      := .venv/bin/python
 VENV    := VIRTUAL_ENV=$(CURDIR)/.venv PATH=$(CURDIR)/.venv/bin:$(PATH)
 EXTRAS  ?= test,rl,bench
 
-.PHONY: demo test lint rust-test py-test build bench clean
+.PHONY: demo test lint rust-test py-test build bench paper benchmark agents clean
 
 .venv/.deps: pyproject.toml
 	python3 -m venv .venv
@@ -15,8 +15,19 @@ EXTRAS  ?= test,rl,bench
 build: .venv/.deps
 	$(VENV) maturin develop --quiet --release --extras $(EXTRAS)
 
+# Main job: learned agents against the references (quick setting, about a minute).
 demo: build
+	.venv/bin/halfcar-gym benchmark --quick --out benchmark-results
+
+# The full benchmark (docs/results.md), the paper's tables, and retraining the shipped agents.
+benchmark: build
+	.venv/bin/halfcar-gym benchmark --out benchmark-results
+
+paper: build
 	.venv/bin/halfcar-gym paper --quick
+
+agents: build
+	bash agents/train_shipped.sh
 
 lint: .venv/.deps build
 	cargo fmt --all -- --check

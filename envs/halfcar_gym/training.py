@@ -10,7 +10,7 @@
 * The env is ``to_sb3(make_vec(env_id, n_envs, vectorization_mode="vector_entry_point", ...))`` under
   ``VecMonitor`` and ``VecNormalize``; the statistics are saved with the model.
 * Seeds: training car i of seed S starts from seed ``TRAIN_SEED_BASE * (S + 1) + i`` and the
-  evaluation callback's cars from ``EVAL_SEED_BASE + i``; the benchmark's scenario suites use small
+  evaluation callback's car i drives seed ``EVAL_SEED_BASE + i`` at every evaluation; the benchmark's scenario suites use small
   seeds (0..99), so no training or model-selection episode shares a road with the benchmark.
 * Fault curriculum (``faults="curriculum"``): a :class:`~halfcar_gym.FaultSampler` whose severity a
   :class:`~halfcar_gym.curriculum.FaultCurriculumCallback` raises linearly from 0 to 1 over the
@@ -213,6 +213,27 @@ def _timed_env_class():
     return TimedVecEnv
 
 
+def _fixed_seed_env_class():
+    from stable_baselines3.common.vec_env import VecEnvWrapper
+
+    class FixedSeedVecEnv(VecEnvWrapper):
+        """Reseeds car i with ``seed + i`` at every reset, so each evaluation drives the same roads
+        (and draws the same faults): learning curves compare like with like."""
+
+        def __init__(self, venv, seed: int):
+            super().__init__(venv)
+            self.base_seed = seed
+
+        def reset(self):
+            self.venv.seed(self.base_seed)
+            return self.venv.reset()
+
+        def step_wait(self):
+            return self.venv.step_wait()
+
+    return FixedSeedVecEnv
+
+
 def make_sb3_env(env_id: str, n_envs: int, env_kwargs: Mapping[str, Any], seed: int):
     """``to_sb3(make_vec(...))`` seeded so that car i starts on ``seed + i``."""
     import gymnasium as gym
@@ -297,7 +318,9 @@ def train(
         eval_kw["faults"] = curriculum_sampler(exclude_kinds)
         eval_kw["faults"].severity = 1.0
     # Wrapped like the training env, so that EvalCallback can sync the VecNormalize statistics.
-    eval_env = VecMonitor(timed_class(make_sb3_env(env_id, eval_cars, eval_kw, EVAL_SEED_BASE)))
+    # Reseeded at every evaluation: the learning curve is measured on the same held-out cars.
+    fixed = _fixed_seed_env_class()(make_sb3_env(env_id, eval_cars, eval_kw, EVAL_SEED_BASE), EVAL_SEED_BASE)
+    eval_env = VecMonitor(timed_class(fixed))
     if norm is not None:
         eval_env = VecNormalize(eval_env, training=False, gamma=gamma, **{**norm, "norm_reward": False})
 

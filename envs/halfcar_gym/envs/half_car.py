@@ -51,7 +51,9 @@ class HalfCarEnv(SamplerControls, gym.Env[np.ndarray, np.ndarray]):
     | 10, 11 | last applied action (clipped) | – | 1 |
     | gain mode: next 4 | sliding variables S_heave, S_pitch, Ṡ_heave, Ṡ_pitch of the law's last command (*) | m/s^(1+α), rad/s^(1+α), m/s^(2+α), rad/s^(2+α) | 0.05, 0.05, 2, 2 |
     | `preview=K`: next K | road height j·`preview_spacing` ahead of the front wheel minus the height under it (j = 1..K) | m | 0.05 |
-    | `observe_fault=True`: last 2 | actuator effectiveness front, rear (1 healthy, 0 dead) | – | 1 |
+    | `observe_fault=True`: next 2 | actuator effectiveness front, rear (1 healthy, 0 dead) | – | 1 |
+    | `observe="state"`: next 3 | tire deflection front, rear; road height rear minus front (privileged) | m | 0.01, 0.01, 0.05 |
+    | `residual_on=name`: last 2 | the base controller's forces of the last period | N | `residual_scale · force_limit` |
 
     (*) In gain mode S and Ṡ are those the law computed at the start of the control period that
     just ran (zeros after a reset; Ṡ by finite difference over the period): what the RBF gain
@@ -113,6 +115,9 @@ class HalfCarEnv(SamplerControls, gym.Env[np.ndarray, np.ndarray]):
     | `preview` | int | 0 | road preview points (0-64) |
     | `preview_spacing` | float | 0.5 | m between preview points |
     | `observe_fault` | bool | False | add the actuator effectiveness to the observation |
+    | `observe` | str | `"sensors"` | `"state"` adds the tire deflections and road slope (the whole state, privileged) |
+    | `residual_on` | str | None | force mode: the action is a residual force on this controller's (e.g. `"lqr"`) |
+    | `residual_scale` | float | 0.25 | residual force per unit action, fraction of the force limit |
     | `terminate_on_travel` | bool | True | end the episode at the bump stop |
     | `k_max` | (float, float) | (10, 5) | largest gains in gain mode (m/s^(2+α), rad/s^(2+α)) |
     | `gain_law_params` | dict | `fosmc` defaults | gain mode's sliding law: keys of `halfcar_gym.controller_defaults("fosmc")` except `gain_*`, `rbf_*`, `k_min`, `k_max`, `ftc_*` |
@@ -124,7 +129,11 @@ class HalfCarEnv(SamplerControls, gym.Env[np.ndarray, np.ndarray]):
     ``FaultSampler.draw(s, k)`` and ``DomainRandomisation.draw(s, k)`` (k = 0 the seeded reset).
 
     ## Version History
-    * v0: initial version (with fault samplers, domain randomisation and the fault/episode info).
+    * v0: initial version (with fault samplers, domain randomisation and the fault/episode info;
+      later `observe="state"` and `residual_on`, defaults unchanged).
+    * `halfcar_gym/HalfCarBench-v0`, `halfcar_gym/HalfCarGainBench-v0`: this env with the
+      benchmark's settings (`halfcar_gym._registration.BENCHMARK_KWARGS`: 10 ms, 5 s episodes,
+      no termination at the bump stop, balanced reward; docs/api.md).
     """  # noqa: E501 (tables)
 
     metadata = {"render_modes": RENDER_MODES, "render_fps": 100}
