@@ -18,6 +18,11 @@ impl Actuator {
         self.force
     }
 
+    /// An actuator delivering `force` (N) at the moment (snapshots).
+    pub fn with_force(force: [f64; 2]) -> Self {
+        Actuator { force }
+    }
+
     /// Take commands `cmd` (N) for one plant step of `dt` (s): clip to `±force_limit`, then follow
     /// the first-order lag `τ ḟ = u − f` exactly over the step (ideal when `τ = 0`), limited in
     /// slew to `actuator_rate_limit`. Returns the delivered forces.

@@ -14,7 +14,18 @@ use crate::fault::Fault;
 use crate::fault_sampler::FaultSamplerConfig;
 use crate::policy::{self, ReferencePolicy};
 use crate::randomisation::DomainRandomisation;
+use crate::memory::{check_budget, try_with_capacity};
 use crate::road::RoadSpec;
+use crate::snapshot::{Reader, Snap, Writer};
+
+/// Rough heap bytes of one car like `car` with its output rows (for the memory check of a
+/// batch before it is built).
+fn car_bytes(car: &EnvCar, obs_dim: usize) -> f64 {
+    let mut w = Writer::new();
+    car.save(&mut w);
+    // The snapshot holds every buffer once; the car also holds weights and coefficients.
+    (std::mem::size_of::<EnvCar>() + 3 * w.len() + 4 * obs_dim + 8 * (INFO_DIM + 4)) as f64
+}
 
 /// Below this many cars a step runs on the calling thread.
 pub const PARALLEL_THRESHOLD: usize = 32;
@@ -42,6 +53,10 @@ pub struct Batch {
     cars: Vec<EnvCar>,
     obs_dim: usize,
     pool: Option<rayon::ThreadPool>,
+    /// The thread count asked for (0 = one per core), kept for snapshots.
+    num_threads: usize,
+    /// Next-step autoreset (default) or none ([`Batch::set_autoreset`]).
+    autoreset: bool,
 }
 
 impl std::fmt::Debug for Batch {
@@ -68,10 +83,23 @@ impl Batch {
         cfg.validate()?;
         let obs_dim = cfg.obs_dim();
         let cfg = Arc::new(cfg);
-        let cars = (0..num_envs)
-            .map(|i| EnvCar::new(cfg.clone(), seed.wrapping_add(i as u64)))
-            .collect::<Result<Vec<_>>>()?;
-        let pool = if num_threads == 1 || num_envs < PARALLEL_THRESHOLD {
+        let first = EnvCar::new(cfg.clone(), seed)?;
+        check_budget(
+            "num_envs",
+            num_envs as f64,
+            num_envs as f64 * car_bytes(&first, obs_dim),
+            "ask for fewer cars (or several envs in several processes)",
+        )?;
+        let mut cars = try_with_capacity("num_envs", num_envs)?;
+        cars.push(first);
+        for i in 1..num_envs {
+            cars.push(EnvCar::new(cfg.clone(), seed.wrapping_add(i as u64))?);
+        }
+        Batch::with_cars(cars, obs_dim, num_threads, true)
+    }
+
+    fn with_cars(cars: Vec<EnvCar>, obs_dim: usize, num_threads: usize, autoreset: bool) -> Result<Self> {
+        let pool = if num_threads == 1 || cars.len() < PARALLEL_THRESHOLD {
             None
         } else {
             let pool = rayon::ThreadPoolBuilder::new()
@@ -81,7 +109,56 @@ impl Batch {
                 .map_err(|e| Error::invalid("num_threads", num_threads.to_string(), e.to_string()))?;
             Some(pool)
         };
-        Ok(Batch { cars, obs_dim, pool })
+        Ok(Batch { cars, obs_dim, pool, num_threads, autoreset })
+    }
+
+    /// Write the whole batch (configuration, every car's state, thread count, autoreset) to a
+    /// snapshot body.
+    pub fn save(&self, w: &mut Writer) {
+        self.cars[0].config().save(w);
+        w.usize(self.num_threads);
+        w.bool(self.autoreset);
+        w.usize(self.cars.len());
+        for car in &self.cars {
+            car.save(w);
+        }
+    }
+
+    /// A batch read back from what [`Batch::save`] wrote: it continues bit for bit like the
+    /// batch that was saved.
+    pub fn load(r: &mut Reader<'_>) -> Result<Self> {
+        let cfg = Arc::new(r.get::<EnvConfig>()?);
+        let num_threads = r.usize()?;
+        let autoreset = r.bool()?;
+        let n = r.len(64)?;
+        if n == 0 {
+            return Err(crate::snapshot::corrupt("a batch of no cars"));
+        }
+        let mut cars = try_with_capacity("snapshot cars", n)?;
+        for _ in 0..n {
+            cars.push(EnvCar::load(cfg.clone(), r)?);
+        }
+        Batch::with_cars(cars, cfg.obs_dim(), num_threads.min(1024), autoreset)
+    }
+
+    /// With `true` (the default) a car whose episode ended is reset by the next step
+    /// (next-step autoreset); with `false` steps refuse while any car's episode has ended
+    /// (reset those cars with a masked [`Batch::reset`]).
+    pub fn set_autoreset(&mut self, on: bool) {
+        self.autoreset = on;
+    }
+
+    /// Whether steps autoreset ([`Batch::set_autoreset`]).
+    pub fn autoreset(&self) -> bool {
+        self.autoreset
+    }
+
+    /// Test hook: car `i`'s next step panics (inside the batch's worker threads for large
+    /// batches), to test that the panic reaches the caller. Not for use outside tests.
+    #[doc(hidden)]
+    pub fn inject_panic(&mut self, i: usize) -> Result<()> {
+        self.car_mut(i)?.inject_panic();
+        Ok(())
     }
 
     /// Number of cars.
@@ -205,6 +282,19 @@ impl Batch {
     pub fn step(&mut self, actions: &[f64], out: StepBuffers<'_>) -> Result<()> {
         self.check_actions(actions)?;
         self.check_buffers(&out)?;
+        if !self.autoreset {
+            let ended: Vec<usize> = (0..self.cars.len()).filter(|&i| self.cars[i].needs_reset()).collect();
+            if !ended.is_empty() {
+                let shown: Vec<String> = ended.iter().take(10).map(|i| i.to_string()).collect();
+                let more = if ended.len() > 10 { format!(" and {} more", ended.len() - 10) } else { String::new() };
+                return Err(Error::invalid(
+                    "step",
+                    format!("cars [{}]{more} whose episode ended", shown.join(", ")),
+                    "cars whose episode is running: autoreset is off, so reset the cars whose \
+                     episode ended first (a reset with a mask of them)",
+                ));
+            }
+        }
         let d = self.obs_dim;
         let one = |car: &mut EnvCar, a: &[f64], o: &mut [f32], inf: &mut [f64]| -> StepResult {
             let r = car.step_autoreset([a[0], a[1]]);

@@ -6,6 +6,7 @@ use crate::metrics::Metrics;
 use crate::params::Params;
 use crate::plant::{self, Outputs, RoadInput, State, STATE_DIM};
 use crate::road::{RoadSpec, RoadState};
+use crate::snapshot::{corrupt, Reader, Snap, Writer};
 
 /// Independent random stream `stream` derived from the user's `seed` (SplitMix64 finaliser), so
 /// that road, faults and other draws of one car never share numbers.
@@ -63,7 +64,7 @@ impl Car {
         road.validate()?;
         fault.validate()?;
         positive("dt", dt)?;
-        let road_state = RoadState::new(road, params.wheelbase(), dt, derive_seed(seed, ROAD_STREAM));
+        let road_state = RoadState::new(road, params.wheelbase(), dt, derive_seed(seed, ROAD_STREAM))?;
         let mut car = Car {
             params,
             dt,
@@ -174,6 +175,39 @@ impl Car {
     /// The accumulated metrics.
     pub fn metrics(&self) -> &Metrics {
         &self.metrics
+    }
+
+    /// Write the car to a snapshot: parameters, road, faults and every piece of dynamic state.
+    pub fn save(&self, w: &mut Writer) {
+        self.params.save(w);
+        w.f64(self.dt);
+        self.road.save(w);
+        self.fault.save(w);
+        for fs in &self.fault_state {
+            fs.frozen().save(w);
+        }
+        self.actuator.force().save(w);
+        self.state.save(w);
+        w.u64(self.steps);
+        self.metrics.save_state(w);
+        self.last.save(w);
+    }
+
+    /// A car read back from a snapshot written by [`Car::save`].
+    pub fn load(r: &mut Reader<'_>) -> Result<Self> {
+        let params: Params = r.get()?;
+        let dt = r.f64()?;
+        positive("dt", dt).map_err(corrupt)?;
+        let road = RoadState::load(r)?;
+        let fault: Fault = r.get()?;
+        let fault_state = [FaultState::with_frozen(r.get()?), FaultState::with_frozen(r.get()?)];
+        let actuator = Actuator::with_force(r.get()?);
+        let state = r.get()?;
+        let steps = r.u64()?;
+        let mut metrics = Metrics::new(dt);
+        metrics.load_state(r)?;
+        let last = r.get()?;
+        Ok(Car { params, dt, road, fault, fault_state, actuator, state, steps, metrics, last })
     }
 
     /// Whether the state is finite.

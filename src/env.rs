@@ -30,6 +30,7 @@
 //! | `observe_fault`: +2 | actuator effectiveness front, rear | – | 1 |
 //! | `observe_state` (privileged): +3 | tire deflection front, rear `zu − zg`; road height rear minus front `zg2 − zg1` | m | 0.01, 0.01, 0.05 |
 //! | `residual_on`: +2 | the base controller's forces of the last control period, front, rear | N | `residual_scale · force_limit` |
+//! | `observe_force`: +2 | delivered actuator forces at the end of the period (after faults; a load cell measures them) | N | 0.1 · force_limit |
 //!
 //! With `observe_state` the observation holds the whole plant state up to a common vertical
 //! translation (which no cost term sees): the rates, the suspension and tire deflections and the
@@ -68,13 +69,18 @@ use crate::params::Params;
 use crate::plant::{self, STATE_DIM, WHEEL_FRONT, WHEEL_REAR};
 use crate::randomisation::DomainRandomisation;
 use crate::road::{RoadSpec, RoadState};
+use crate::snapshot::{corrupt, Reader, Snap, Writer};
 
 /// Observations are clipped to `±OBS_CLIP` after scaling.
 pub const OBS_CLIP: f32 = 10.0;
 /// Each normalised squared cost term is capped at this value per plant step.
 pub const COST_CAP: f64 = 100.0;
+/// Delivered forces are observed in units of this fraction of the force limit (300 N at 3 kN).
+pub const FORCE_OBS_SCALE: f64 = 0.1;
 /// Largest `preview`.
 pub const MAX_PREVIEW: usize = 64;
+/// Largest number of plant steps per control period.
+pub const MAX_CONTROL_STEPS: usize = 1_000_000;
 /// Stream number of the seeds drawn for resets without a seed.
 pub const RESET_STREAM: u64 = 0x5245_5345_5400;
 
@@ -208,6 +214,8 @@ pub struct EnvConfig {
     pub observe_fault: bool,
     /// Whether the privileged rest of the state (tire deflections, road slope) is observed.
     pub observe_state: bool,
+    /// Whether the delivered actuator forces of the last plant step are observed.
+    pub observe_force: bool,
     /// Whether going beyond the travel limit ends the episode.
     pub terminate_on_travel: bool,
     /// Largest switching gains `[heave (m/s^(2+α)), pitch (rad/s^(2+α))]` of gain mode.
@@ -243,6 +251,7 @@ impl Default for EnvConfig {
             preview_spacing_m: 0.5,
             observe_fault: false,
             observe_state: false,
+            observe_force: false,
             terminate_on_travel: true,
             k_max: [10.0, 5.0],
             gain_law: ControllerConfig::defaults(ControllerKind::Fosmc).sliding,
@@ -259,8 +268,12 @@ impl EnvConfig {
         self.road.validate()?;
         self.fault.validate()?;
         positive("dt", self.dt)?;
-        if self.control_steps == 0 {
-            return Err(Error::range("control_steps", 0.0, ">= 1"));
+        if !(1..=MAX_CONTROL_STEPS).contains(&self.control_steps) {
+            return Err(Error::range(
+                "control_steps",
+                self.control_steps as f64,
+                format!("[1, {MAX_CONTROL_STEPS}] plant steps per control period (control_period / dt)"),
+            ));
         }
         if self.max_episode_steps == 0 {
             return Err(Error::range("max_episode_steps", 0.0, ">= 1"));
@@ -314,6 +327,7 @@ impl EnvConfig {
             + if self.observe_fault { 2 } else { 0 }
             + if self.observe_state { 3 } else { 0 }
             + if self.residual_on.is_some() { 2 } else { 0 }
+            + if self.observe_force { 2 } else { 0 }
     }
 
     /// Names of the observation entries, in order.
@@ -348,6 +362,9 @@ impl EnvConfig {
         if self.residual_on.is_some() {
             names.extend(["base_force_front", "base_force_rear"].map(String::from));
         }
+        if self.observe_force {
+            names.extend(["force_front", "force_rear"].map(String::from));
+        }
         names
     }
 }
@@ -365,15 +382,38 @@ struct Preview {
 }
 
 impl Preview {
-    fn new(cfg: &EnvConfig, road: &RoadSpec, seed: u64) -> Self {
+    fn new(cfg: &EnvConfig, road: &RoadSpec, seed: u64) -> Result<Self> {
         let speed = road.speed_mps();
         let offsets: Vec<f64> =
             (1..=cfg.preview).map(|j| j as f64 * cfg.preview_spacing_m / speed / cfg.dt).collect();
-        let horizon = offsets.last().map_or(0, |o| o.floor() as usize) + 2;
-        let ahead = RoadState::new(road, cfg.params.wheelbase(), cfg.dt, derive_seed(seed, ROAD_STREAM));
-        let mut p = Preview { ahead, ring: vec![0.0; horizon + 1], step: 0, offsets };
+        let last = offsets.last().map_or(0.0, |o| o.floor());
+        let horizon = crate::memory::check_samples(
+            "preview_spacing",
+            cfg.preview_spacing_m,
+            last + 3.0,
+            "the preview ring (preview · spacing / speed / dt)",
+        )? - 1;
+        let ahead = RoadState::new(road, cfg.params.wheelbase(), cfg.dt, derive_seed(seed, ROAD_STREAM))?;
+        let ring = crate::memory::try_filled("preview ring", horizon + 1, 0.0)?;
+        let mut p = Preview { ahead, ring, step: 0, offsets };
         p.reset(seed);
-        p
+        Ok(p)
+    }
+
+    fn save(&self, w: &mut Writer) {
+        self.ahead.save(w);
+        w.f64s(&self.ring);
+        w.usize(self.step);
+    }
+
+    /// The preview of `cfg` for a car on the road `ahead` was built from, read back.
+    fn load(cfg: &EnvConfig, r: &mut Reader<'_>) -> Result<Self> {
+        let ahead = RoadState::load(r)?;
+        let mut p = Preview::new(cfg, ahead.spec(), 0).map_err(corrupt)?;
+        p.ahead = ahead;
+        r.f64s_into("preview ring", &mut p.ring)?;
+        p.step = r.usize()?;
+        Ok(p)
     }
 
     fn reset(&mut self, seed: u64) {
@@ -456,6 +496,8 @@ pub struct EnvCar {
     randomisation: Option<Arc<DomainRandomisation>>,
     /// The car runs on drawn parameters or road (to restore at the next reset once off).
     randomised: bool,
+    /// Test hook: panic at the next step ([`EnvCar::inject_panic`]).
+    panic_next_step: bool,
 }
 
 impl std::fmt::Debug for EnvCar {
@@ -476,7 +518,7 @@ impl EnvCar {
         let road = cfg.road.clone();
         let fault = cfg.fault;
         let car = Car::new(cfg.params.clone(), &road, fault, cfg.dt, seed)?;
-        let preview = (cfg.preview > 0).then(|| Preview::new(&cfg, &road, seed));
+        let preview = if cfg.preview > 0 { Some(Preview::new(&cfg, &road, seed)?) } else { None };
         let law = SlidingModeLaw::new(cfg.gain_law, cfg.control_period())?;
         let base = cfg.build_base()?;
         let mut env = EnvCar {
@@ -499,18 +541,101 @@ impl EnvCar {
             fault_sampler: None,
             randomisation: None,
             randomised: false,
+            panic_next_step: false,
         };
         env.reset(Some(seed));
         Ok(env)
     }
 
+    /// Test hook: the next [`EnvCar::step`] panics (to test that a panic in a batch worker
+    /// reaches the caller as an error). Not for use outside tests.
+    #[doc(hidden)]
+    pub fn inject_panic(&mut self) {
+        self.panic_next_step = true;
+    }
+
+    /// Write the car's whole state to a snapshot (its environment configuration is the
+    /// caller's: [`EnvCar::load`] takes it).
+    pub fn save(&self, w: &mut Writer) {
+        self.road.save(w);
+        self.fault.save(w);
+        self.car.save(w);
+        w.bool(self.preview.is_some());
+        if let Some(p) = &self.preview {
+            p.save(w);
+        }
+        self.law.save_state(w);
+        w.bool(self.base.is_some());
+        if let Some(b) = &self.base {
+            b.save_state(w);
+        }
+        self.last_action.save(w);
+        self.last_base.save(w);
+        w.u32(self.steps);
+        w.bool(self.needs_reset);
+        w.bool(self.diverged);
+        w.bool(self.travel);
+        w.u64(self.seed);
+        w.u64(self.unseeded_resets);
+        w.u64(self.episodes);
+        self.fault_sampler.as_deref().cloned().save(w);
+        self.randomisation.as_deref().cloned().save(w);
+        w.bool(self.randomised);
+    }
+
+    /// A car of environment `cfg` read back from what [`EnvCar::save`] wrote.
+    pub fn load(cfg: Arc<EnvConfig>, r: &mut Reader<'_>) -> Result<Self> {
+        let road: RoadSpec = r.get()?;
+        let fault: Fault = r.get()?;
+        let car = Car::load(r)?;
+        if car.dt() != cfg.dt {
+            return Err(corrupt("a car whose plant step is not its environment's"));
+        }
+        let preview = if r.bool()? { Some(Preview::load(&cfg, r)?) } else { None };
+        if preview.is_some() != (cfg.preview > 0) {
+            return Err(corrupt("a road preview that does not match the configuration"));
+        }
+        let mut law = SlidingModeLaw::new(cfg.gain_law, cfg.control_period()).map_err(corrupt)?;
+        law.load_state(r)?;
+        let mut base = cfg.build_base().map_err(corrupt)?;
+        if r.bool()? != base.is_some() {
+            return Err(corrupt("a residual base controller that does not match the configuration"));
+        }
+        if let Some(b) = base.as_mut() {
+            b.load_state(r)?;
+        }
+        Ok(EnvCar {
+            road,
+            fault,
+            car,
+            preview,
+            law,
+            base,
+            last_action: r.get()?,
+            last_base: r.get()?,
+            steps: r.u32()?,
+            needs_reset: r.bool()?,
+            diverged: r.bool()?,
+            travel: r.bool()?,
+            seed: r.u64()?,
+            unseeded_resets: r.u64()?,
+            episodes: r.u64()?,
+            fault_sampler: r.get::<Option<FaultSamplerConfig>>()?.map(Arc::new),
+            randomisation: r.get::<Option<DomainRandomisation>>()?.map(Arc::new),
+            randomised: r.bool()?,
+            panic_next_step: false,
+            cfg,
+        })
+    }
+
     /// Drive on `road` from the next reset on.
     pub fn set_road(&mut self, road: RoadSpec) -> Result<()> {
         road.validate()?;
-        self.car = Car::new(self.cfg.params.clone(), &road, self.fault, self.cfg.dt, self.seed)?;
-        if self.cfg.preview > 0 {
-            self.preview = Some(Preview::new(&self.cfg, &road, self.seed));
-        }
+        let car = Car::new(self.cfg.params.clone(), &road, self.fault, self.cfg.dt, self.seed)?;
+        let preview =
+            if self.cfg.preview > 0 { Some(Preview::new(&self.cfg, &road, self.seed)?) } else { None };
+        self.car = car;
+        self.preview = preview;
         self.road = road;
         self.randomised = false;
         self.needs_reset = true;
@@ -553,10 +678,11 @@ impl EnvCar {
 
     /// A new car (and preview) with `params` on `road`.
     fn rebuild(&mut self, params: Params, road: &RoadSpec) -> Result<()> {
-        self.car = Car::new(params, road, self.fault, self.cfg.dt, self.seed)?;
-        if self.cfg.preview > 0 {
-            self.preview = Some(Preview::new(&self.cfg, road, self.seed));
-        }
+        let car = Car::new(params, road, self.fault, self.cfg.dt, self.seed)?;
+        let preview =
+            if self.cfg.preview > 0 { Some(Preview::new(&self.cfg, road, self.seed)?) } else { None };
+        self.car = car;
+        self.preview = preview;
         Ok(())
     }
 
@@ -660,6 +786,10 @@ impl EnvCar {
     /// One control period under `action` (finite; clipped to [-1, 1]).
     #[inline]
     pub fn step(&mut self, action: [f64; 2]) -> StepResult {
+        if self.panic_next_step {
+            self.panic_next_step = false;
+            panic!("halfcar test hook: injected panic in a car's step");
+        }
         let cfg = &*self.cfg;
         // The car's own parameters: domain randomisation may change them per episode.
         let (force_limit, travel_limit, static_load) = {
@@ -775,6 +905,13 @@ impl EnvCar {
             let unit = cfg.residual_scale * self.car.params().force_limit;
             out[at] = scaled(self.last_base[0], unit);
             out[at + 1] = scaled(self.last_base[1], unit);
+            at += 2;
+        }
+        if cfg.observe_force {
+            let unit = FORCE_OBS_SCALE * self.car.params().force_limit;
+            let f = self.car.last().force;
+            out[at] = scaled(f[0], unit);
+            out[at + 1] = scaled(f[1], unit);
         }
     }
 

@@ -149,6 +149,16 @@ impl FaultState {
         self.frozen = None;
     }
 
+    /// The force (N) a stuck actuator froze at, if it has.
+    pub fn frozen(&self) -> Option<f64> {
+        self.frozen
+    }
+
+    /// A state whose stuck actuator froze at `frozen` (N) (snapshots).
+    pub fn with_frozen(frozen: Option<f64>) -> Self {
+        FaultState { frozen }
+    }
+
     /// The force that reaches the car at time `t` (s) when the healthy actuator delivers `force`
     /// (N); the result is clipped to `±limit` (N), the actuator's physical range.
     #[inline]

@@ -216,6 +216,36 @@ impl GrunwaldLetnikov {
         self.steps
     }
 
+    /// Write the operator's memory (samples, position, first sample, Caputo switch) to a
+    /// snapshot; the weights come from its settings.
+    pub fn save_state(&self, w: &mut crate::snapshot::Writer) {
+        w.bool(self.caputo);
+        w.f64s(&self.buffer);
+        w.usize(self.head);
+        w.usize(self.filled);
+        w.f64(self.first);
+        w.u64(self.steps);
+    }
+
+    /// Read back what [`GrunwaldLetnikov::save_state`] wrote into an operator of the same
+    /// settings (the memory length must match).
+    pub fn load_state(&mut self, r: &mut crate::snapshot::Reader<'_>) -> Result<()> {
+        use crate::snapshot::corrupt;
+        let caputo = r.bool()?;
+        r.f64s_into("fractional memory", &mut self.buffer)?;
+        let (head, filled) = (r.usize()?, r.usize()?);
+        let len = self.buffer.len();
+        if head >= len || filled > len {
+            return Err(corrupt(format!("a fractional memory position {head}/{filled} of {len}")));
+        }
+        self.caputo = caputo;
+        self.head = head;
+        self.filled = filled;
+        self.first = r.f64()?;
+        self.steps = r.u64()?;
+        Ok(())
+    }
+
     /// Forget all past samples (and the initial value of the Caputo form).
     pub fn reset(&mut self) {
         self.buffer.iter_mut().for_each(|v| *v = 0.0);

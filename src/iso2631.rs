@@ -73,6 +73,18 @@ impl WkFilter {
         self.sections.iter_mut().fold(x, |v, s| s.step(v))
     }
 
+    /// The filter memory (two values per section), for snapshots.
+    pub fn memory(&self) -> [f64; 8] {
+        std::array::from_fn(|i| self.sections[i / 2].s[i % 2])
+    }
+
+    /// Set the filter memory from [`WkFilter::memory`].
+    pub fn set_memory(&mut self, m: [f64; 8]) {
+        for (i, v) in m.into_iter().enumerate() {
+            self.sections[i / 2].s[i % 2] = v;
+        }
+    }
+
     /// Clear the filter memory.
     pub fn reset(&mut self) {
         for s in &mut self.sections {

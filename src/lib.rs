@@ -18,6 +18,7 @@ pub mod fault_sampler;
 pub mod fractional;
 pub mod iso2631;
 pub mod linear;
+pub mod memory;
 pub mod metrics;
 pub mod params;
 pub mod plant;
@@ -25,6 +26,7 @@ pub mod policy;
 pub mod randomisation;
 pub mod road;
 pub mod sim;
+pub mod snapshot;
 
 #[cfg(feature = "python")]
 pub mod python;

@@ -1,7 +1,9 @@
 //! Running RMS of the paper's six indicators (eq. 44), ISO 2631-1 Wk-weighted body acceleration,
 //! travel-limit hits, tire lift-off and peak force.
 use crate::iso2631::WkFilter;
+use crate::error::Result;
 use crate::plant::Outputs;
+use crate::snapshot::{Reader, Snap, Writer};
 
 /// Names of the six indicators, in the order of [`indicators`].
 pub const INDICATORS: [&str; 6] =
@@ -83,6 +85,34 @@ impl Metrics {
             }
             self.totals.peak_force[i] = self.totals.peak_force[i].max(force[i].abs());
         }
+    }
+
+    /// Write the accumulators (filter memory and sums) to a snapshot.
+    pub fn save_state(&self, w: &mut Writer) {
+        self.wk.memory().save(w);
+        let t = &self.totals;
+        t.sum_sq.save(w);
+        w.f64(t.wk_sum_sq);
+        w.u64(t.samples);
+        t.travel_hits.save(w);
+        t.beyond_travel.save(w);
+        t.liftoff_steps.save(w);
+        t.peak_force.save(w);
+    }
+
+    /// Read back what [`Metrics::save_state`] wrote (the filter coefficients are this one's).
+    pub fn load_state(&mut self, r: &mut Reader<'_>) -> Result<()> {
+        self.wk.set_memory(r.get()?);
+        self.totals = Totals {
+            sum_sq: r.get()?,
+            wk_sum_sq: r.f64()?,
+            samples: r.u64()?,
+            travel_hits: r.get()?,
+            beyond_travel: r.get()?,
+            liftoff_steps: r.get()?,
+            peak_force: r.get()?,
+        };
+        Ok(())
     }
 
     /// Whether suspension `i` is beyond its travel limit at the last sample.

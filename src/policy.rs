@@ -17,6 +17,7 @@
 use crate::control::{Controller, ControllerConfig, ControllerKind, CONTROLLER_NAMES};
 use crate::env::{ActionMode, EnvCar, EnvConfig};
 use crate::error::{Error, Result};
+use crate::snapshot::{Reader, Snap, Writer};
 
 /// Where one car's controller is in its car's episode.
 #[derive(Debug, Clone, Copy, Default)]
@@ -104,6 +105,39 @@ impl ReferencePolicy {
     /// Whether there are no cars.
     pub fn is_empty(&self) -> bool {
         self.controllers.is_empty()
+    }
+
+    /// Write the policy (configuration, and per car its controller's memory and slot) to a
+    /// snapshot.
+    pub fn save(&self, w: &mut Writer) {
+        self.config.save(w);
+        self.mode.save(w);
+        w.usize(self.controllers.len());
+        for (c, s) in self.controllers.iter().zip(&self.slots) {
+            c.save_state(w);
+            w.bool(s.started);
+            w.u64(s.at.0);
+            w.u32(s.at.1);
+            w.f32(s.action[0]);
+            w.f32(s.action[1]);
+        }
+    }
+
+    /// A policy for an environment of control period `period` (s) read back from what
+    /// [`ReferencePolicy::save`] wrote.
+    pub fn load(period: f64, r: &mut Reader<'_>) -> Result<Self> {
+        let config: ControllerConfig = r.get()?;
+        let mode: ActionMode = r.get()?;
+        let cars = r.len(1)?;
+        let mut controllers = Vec::with_capacity(cars);
+        let mut slots = Vec::with_capacity(cars);
+        for _ in 0..cars {
+            let mut c = config.build(period).map_err(crate::snapshot::corrupt)?;
+            c.load_state(r)?;
+            controllers.push(c);
+            slots.push(Slot { started: r.bool()?, at: (r.u64()?, r.u32()?), action: [r.f32()?, r.f32()?] });
+        }
+        Ok(ReferencePolicy { config, mode, controllers, slots })
     }
 
     /// The controllers and their slots, for the batch to hand out per car.

@@ -7,6 +7,8 @@ use rand_distr::{Distribution, StandardNormal};
 use rand_pcg::Pcg64;
 
 use crate::error::{finite, positive, Error, Result};
+use crate::memory::{check_samples, try_filled};
+use crate::snapshot::{corrupt, Reader, Snap, Writer};
 
 /// ISO 8608 reference spatial frequency `n0`, cycles/m.
 pub const ISO_N0: f64 = 0.1;
@@ -223,7 +225,11 @@ enum Source {
 /// rear heights from a delay line of the front. No allocation per step.
 #[derive(Debug, Clone)]
 pub struct RoadState {
+    /// The spec this road was built from (what a snapshot rebuilds it from).
+    spec: RoadSpec,
     source: Source,
+    /// Wheelbase the rear delay is for, m.
+    wheelbase: f64,
     rear_samples: Option<Arc<[f64]>>,
     rng: Pcg64,
     dt: f64,
@@ -264,9 +270,17 @@ pub fn resample(heights: &[f64], from: f64, to: f64) -> Vec<f64> {
 
 impl RoadState {
     /// A road `spec` for a car of wheelbase `wheelbase` (m), sampled at the plant step `dt` (s),
-    /// with random stream `seed`. `spec` must have been validated.
-    pub fn new(spec: &RoadSpec, wheelbase: f64, dt: f64, seed: u64) -> Self {
+    /// with random stream `seed`. `spec` must have been validated. Errors when a buffer would be
+    /// too large: the rear delay line (`wheelbase / speed / dt` samples, so a speed far too low
+    /// for `dt`) or a profile resampled at `dt` (at most [`crate::memory::MAX_BUFFER_SAMPLES`] each).
+    pub fn new(spec: &RoadSpec, wheelbase: f64, dt: f64, seed: u64) -> Result<Self> {
         let speed = spec.speed_mps();
+        let delay = wheelbase / speed / dt;
+        let delay_steps = check_samples("speed_mps", speed, delay.floor() + 2.0, "the rear delay line")? - 2;
+        if let RoadSpec::Profile { front, dt: from, .. } = spec {
+            let span = front.len().saturating_sub(1) as f64 * from;
+            check_samples("dt", *from, span / dt + 1.0, "the profile resampled at the plant step")?;
+        }
         let two_pi = 2.0 * std::f64::consts::PI;
         let mut rear_samples = None;
         let source = match spec {
@@ -287,16 +301,16 @@ impl RoadState {
                 Source::Samples(Arc::from(resample(front, *from, dt)))
             }
         };
-        let delay = wheelbase / speed / dt;
-        let delay_steps = delay.floor() as usize;
         let mut road = RoadState {
+            spec: spec.clone(),
             source,
+            wheelbase,
             rear_samples,
             rng: Pcg64::seed_from_u64(seed),
             dt,
             speed,
             step: 0,
-            history: vec![0.0; delay_steps + 2],
+            history: try_filled("road delay line", delay_steps + 2, 0.0)?,
             delay_steps,
             delay_frac: delay - delay_steps as f64,
             initial: 0.0,
@@ -304,7 +318,50 @@ impl RoadState {
             rear: 0.0,
         };
         road.reset(seed);
-        road
+        Ok(road)
+    }
+
+    /// The spec this road was built from.
+    pub fn spec(&self) -> &RoadSpec {
+        &self.spec
+    }
+
+    /// Write the road to a snapshot: what it was built from and where it is (RNG position,
+    /// filter state, delay line).
+    pub fn save(&self, w: &mut Writer) {
+        self.spec.save(w);
+        w.f64(self.wheelbase);
+        w.f64(self.dt);
+        self.rng.save(w);
+        w.f64(match &self.source {
+            Source::Noise(noise) => noise.z,
+            _ => 0.0,
+        });
+        w.usize(self.step);
+        w.f64s(&self.history);
+        w.f64(self.initial);
+        w.f64(self.front);
+        w.f64(self.rear);
+    }
+
+    /// A road read back from a snapshot written by [`RoadState::save`].
+    pub fn load(r: &mut Reader<'_>) -> Result<Self> {
+        let spec: RoadSpec = r.get()?;
+        let wheelbase = r.f64()?;
+        let dt = r.f64()?;
+        positive("wheelbase", wheelbase).and_then(|_| positive("dt", dt)).map_err(corrupt)?;
+        let mut road = RoadState::new(&spec, wheelbase, dt, 0).map_err(corrupt)?;
+        road.rng = r.get()?;
+        let z = r.f64()?;
+        if let Source::Noise(noise) = &mut road.source {
+            noise.z = z;
+        }
+        road.step = r.usize()?;
+        r.f64s_into("road delay line", &mut road.history)?;
+        road.initial = r.f64()?;
+        road.front = r.f64()?;
+        road.rear = r.f64()?;
+        Ok(road)
     }
 
     /// Back to t = 0 with a fresh random stream `seed`.

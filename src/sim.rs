@@ -21,6 +21,9 @@ pub struct Series {
     pub state: Vec<State>,
 }
 
+/// Bytes one recorded plant step takes in a [`Series`].
+pub const SERIES_BYTES_PER_STEP: usize = 8 * (1 + 6 + 6) + std::mem::size_of::<State>();
+
 impl Series {
     fn with_capacity(n: usize) -> Self {
         let v = || Vec::with_capacity(n);
@@ -32,6 +35,21 @@ impl Series {
             road: [v(), v()],
             state: Vec::with_capacity(n),
         }
+    }
+
+    /// Room for `n` steps, or an error (naming `duration`) when the allocator refuses: never
+    /// an abort. Check the size against the memory first ([`crate::memory::check_budget`]).
+    pub fn try_with_capacity(n: usize) -> crate::Result<Self> {
+        use crate::memory::try_with_capacity as v;
+        let f = "duration (recorded series)";
+        Ok(Series {
+            t: v(f, n)?,
+            indicators: [v(f, n)?, v(f, n)?, v(f, n)?, v(f, n)?, v(f, n)?, v(f, n)?],
+            force: [v(f, n)?, v(f, n)?],
+            command: [v(f, n)?, v(f, n)?],
+            road: [v(f, n)?, v(f, n)?],
+            state: v(f, n)?,
+        })
     }
 
     fn push(&mut self, r: &StepRecord, state: &State) {
@@ -65,15 +83,27 @@ pub fn step_count(duration: f64, dt: f64) -> usize {
 }
 
 /// Drive `car` for `steps` plant steps; `controller` is asked for a command every
-/// `control_steps` plant steps and the command is held in between.
+/// `control_steps` plant steps and the command is held in between. With `record` the series
+/// is allocated here: for step counts a user chooses, use [`run_into`] with
+/// [`Series::try_with_capacity`].
 pub fn run<E>(
     car: &mut Car,
     steps: usize,
     control_steps: usize,
     record: bool,
+    controller: impl FnMut(&Car) -> Result<[f64; 2], E>,
+) -> Result<RunResult, E> {
+    run_into(car, steps, control_steps, record.then(|| Series::with_capacity(steps)), controller)
+}
+
+/// [`run`] recording into `series` (when given; room for `steps` steps avoids any growth).
+pub fn run_into<E>(
+    car: &mut Car,
+    steps: usize,
+    control_steps: usize,
+    mut series: Option<Series>,
     mut controller: impl FnMut(&Car) -> Result<[f64; 2], E>,
 ) -> Result<RunResult, E> {
-    let mut series = record.then(|| Series::with_capacity(steps));
     let mut command = [0.0; 2];
     let mut diverged_at = None;
     for k in 0..steps {

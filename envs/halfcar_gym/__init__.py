@@ -50,3 +50,35 @@ __all__ = [
     "wk_gain",
 ]
 __version__ = "0.1.0"
+
+#: Submodules reachable as attributes (``hg.sb3``, ``hg.fractional``, ...) and imported on first
+#: access, so that ``import halfcar_gym`` stays light (no torch, no stable-baselines3).
+_SUBMODULES = frozenset(
+    {
+        "agents",
+        "benchmark",
+        "cli",
+        "curriculum",
+        "envs",
+        "evaluate",
+        "fractional",
+        "policies",
+        "scenarios",
+        "sb3",
+        "simulation",
+        "training",
+        "tuning",
+    }
+)
+
+
+def __getattr__(name: str):
+    if name in _SUBMODULES:
+        import importlib
+
+        return importlib.import_module(f"{__name__}.{name}")
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
+
+def __dir__() -> list[str]:
+    return sorted(set(globals()) | _SUBMODULES)

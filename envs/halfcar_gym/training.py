@@ -255,6 +255,7 @@ def train(
     exclude_kinds: Sequence[str] = (),
     observe: str = "state",
     observe_fault: bool | None = None,
+    observe_force: bool | None = None,
     timesteps: int | None = None,
     seed: int = 0,
     out: str | Path | None = None,
@@ -275,6 +276,8 @@ def train(
         exclude_kinds: fault kinds the curriculum never draws (held out).
         observe: the env's ``observe`` (``"state"`` privileged, ``"sensors"``).
         observe_fault: add the actuator effectiveness to the observation (default: with faults).
+        observe_force: add the delivered actuator forces to the observation (default: with faults;
+            what a load cell measures: it shows a stuck or biased actuator).
         timesteps: total env steps (default the YAML's ``n_timesteps``).
         env_kwargs, hyperparams: overrides of the env's and the YAML's settings.
         eval_cars, eval_freq: the evaluation callback's held-out cars, and its period in env steps
@@ -299,6 +302,7 @@ def train(
     kw: dict[str, Any] = {"observe": observe}
     with_faults = faults == "curriculum"
     kw["observe_fault"] = with_faults if observe_fault is None else bool(observe_fault)
+    kw["observe_force"] = with_faults if observe_force is None else bool(observe_force)
     if with_faults:
         kw["faults"] = curriculum_sampler(exclude_kinds)
     kw.update(env_kwargs or {})

@@ -7,6 +7,7 @@ use super::rbf::{RbfGain, RbfParams};
 use super::sliding::{SlidingModeLaw, SlidingParams};
 use crate::car::Car;
 use crate::error::{Error, Result};
+use crate::snapshot::{Reader, Writer};
 
 /// A controller that turns the car's (privileged) state into two commanded forces each control
 /// period. State is per car; nothing allocates after construction.
@@ -25,6 +26,15 @@ pub trait Controller: Send + Sync {
     /// Switching gains `[K_heave, K_pitch]` used by the last command.
     fn gains(&self) -> [f64; 2] {
         [0.0; 2]
+    }
+
+    /// Write the controller's memory (not its tuning) to a snapshot.
+    fn save_state(&self, _w: &mut Writer) {}
+
+    /// Read back what [`Controller::save_state`] wrote into a controller built from the same
+    /// configuration.
+    fn load_state(&mut self, _r: &mut Reader<'_>) -> Result<()> {
+        Ok(())
     }
 }
 
@@ -171,6 +181,14 @@ impl Controller for FixedGain {
     fn gains(&self) -> [f64; 2] {
         self.law.params().gain
     }
+
+    fn save_state(&self, w: &mut Writer) {
+        self.law.save_state(w);
+    }
+
+    fn load_state(&mut self, r: &mut Reader<'_>) -> Result<()> {
+        self.law.load_state(r)
+    }
 }
 
 /// FOSMC whose switching gains come from one RBF network per surface, optionally with fault
@@ -208,5 +226,28 @@ impl Controller for RbfScheduled {
 
     fn gains(&self) -> [f64; 2] {
         [self.rbf[0].gain(), self.rbf[1].gain()]
+    }
+
+    fn save_state(&self, w: &mut Writer) {
+        self.law.save_state(w);
+        self.rbf.iter().for_each(|n| n.save_state(w));
+        w.bool(self.ftc.is_some());
+        if let Some(ftc) = &self.ftc {
+            ftc.save_state(w);
+        }
+    }
+
+    fn load_state(&mut self, r: &mut Reader<'_>) -> Result<()> {
+        self.law.load_state(r)?;
+        for n in &mut self.rbf {
+            n.load_state(r)?;
+        }
+        if r.bool()? != self.ftc.is_some() {
+            return Err(crate::snapshot::corrupt("a fault-tolerance estimator that the controller does not have"));
+        }
+        match &mut self.ftc {
+            Some(ftc) => ftc.load_state(r),
+            None => Ok(()),
+        }
     }
 }

@@ -9,6 +9,7 @@
 use crate::car::Car;
 use crate::error::{in_range, positive, Result};
 use crate::plant;
+use crate::snapshot::{Reader, Snap, Writer};
 
 /// Tuning of an [`EffectivenessEstimator`].
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -99,6 +100,24 @@ impl EffectivenessEstimator {
     pub fn reset(&mut self) {
         self.rls = [Rls::default(); 2];
         self.last_command = None;
+    }
+
+    /// Write the estimates, covariances and last command to a snapshot.
+    pub fn save_state(&self, w: &mut Writer) {
+        for rls in &self.rls {
+            rls.theta.save(w);
+            rls.p.save(w);
+        }
+        self.last_command.save(w);
+    }
+
+    /// Read back what [`EffectivenessEstimator::save_state`] wrote.
+    pub fn load_state(&mut self, r: &mut Reader<'_>) -> Result<()> {
+        for rls in &mut self.rls {
+            *rls = Rls { theta: r.get()?, p: r.get()? };
+        }
+        self.last_command = r.get()?;
+        Ok(())
     }
 
     /// Estimated effectiveness `[δ̂1, δ̂2]` (before clamping).

@@ -393,6 +393,25 @@ impl Lqr {
 impl Controller for Lqr {
     fn reset(&mut self) {}
 
+    fn save_state(&self, w: &mut crate::snapshot::Writer) {
+        use crate::snapshot::Snap;
+        self.designed_for.0.save(w);
+        w.f64(self.designed_for.1);
+        for v in self.k.iter() {
+            w.f64(*v);
+        }
+    }
+
+    fn load_state(&mut self, r: &mut crate::snapshot::Reader<'_>) -> Result<()> {
+        let params: Params = r.get()?;
+        let speed = r.f64()?;
+        for v in self.k.iter_mut() {
+            *v = r.f64()?;
+        }
+        self.designed_for = (params, speed);
+        Ok(())
+    }
+
     fn command(&mut self, car: &Car) -> [f64; 2] {
         self.ensure_designed(car);
         let x = car.state();

@@ -14,6 +14,7 @@
 //! `−η ρ (w − w0)` that pulls the weights back to their start when `S` is small (without it `g ≥ 0`
 //! only ever raises `K`).
 use crate::error::{non_negative, positive, Error, Result};
+use crate::snapshot::{Reader, Snap, Writer};
 
 /// Number of hidden nodes.
 pub const NODES: usize = 3;
@@ -104,6 +105,24 @@ impl RbfGain {
         self.now = self.initial;
         self.previous = self.initial;
         self.gain = self.output(&[0.0, 0.0]).0;
+    }
+
+    /// Write the network's weights (now and one step ago) and gain to a snapshot.
+    pub fn save_state(&self, w: &mut Writer) {
+        for n in [&self.now, &self.previous] {
+            n.w.save(w);
+            n.c.save(w);
+            n.b.save(w);
+        }
+        w.f64(self.gain);
+    }
+
+    /// Read back what [`RbfGain::save_state`] wrote.
+    pub fn load_state(&mut self, r: &mut Reader<'_>) -> Result<()> {
+        self.now = Nodes { w: r.get()?, c: r.get()?, b: r.get()? };
+        self.previous = Nodes { w: r.get()?, c: r.get()?, b: r.get()? };
+        self.gain = r.f64()?;
+        Ok(())
     }
 
     /// The gain of the last [`update`](Self::update).

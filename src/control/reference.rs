@@ -40,6 +40,17 @@ impl SkyhookReference {
         SkyhookReference { omega: hz.map(|f| two_pi * f), damping, r: [0.0; 2], v: [0.0; 2] }
     }
 
+    /// Positions and rates `[r_heave, r_pitch, v_heave, v_pitch]` (snapshots).
+    pub fn memory(&self) -> [f64; 4] {
+        [self.r[0], self.r[1], self.v[0], self.v[1]]
+    }
+
+    /// Set what [`SkyhookReference::memory`] gives.
+    pub fn set_memory(&mut self, m: [f64; 4]) {
+        self.r = [m[0], m[1]];
+        self.v = [m[2], m[3]];
+    }
+
     /// Start at rest on the car's wheels.
     pub fn reset(&mut self, car: &Car) {
         self.r = wheels(car);

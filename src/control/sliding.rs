@@ -15,6 +15,7 @@ use crate::car::Car;
 use crate::error::{in_range, non_negative, positive, Error, Result};
 use crate::fractional::{GlConfig, GrunwaldLetnikov};
 use crate::plant::{self, HEAVE, HEAVE_RATE, PITCH, PITCH_RATE};
+use crate::snapshot::{Reader, Snap, Writer};
 
 /// How the heave (and pitch) demand is split over the two actuators.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -128,6 +129,23 @@ impl Operator {
             op.reset();
         }
     }
+
+    fn save_state(&self, w: &mut Writer) {
+        w.bool(self.0.is_some());
+        if let Some(op) = &self.0 {
+            op.save_state(w);
+        }
+    }
+
+    fn load_state(&mut self, r: &mut Reader<'_>) -> Result<()> {
+        if r.bool()? != self.0.is_some() {
+            return Err(crate::snapshot::corrupt("a fractional operator where the law has none (or none where it has one)"));
+        }
+        match &mut self.0 {
+            Some(op) => op.load_state(r),
+            None => Ok(()),
+        }
+    }
 }
 
 /// The sliding-mode law of the module docs, with state per car.
@@ -218,6 +236,28 @@ impl SlidingModeLaw {
                 [p.b / l * total, p.a / l * total]
             }
         }
+    }
+
+    /// Write the law's memory (reference, fractional operators, last sliding variables) to a
+    /// snapshot; its tuning is the caller's to keep.
+    pub fn save_state(&self, w: &mut Writer) {
+        self.reference.memory().save(w);
+        for op in self.derivative.iter().chain(&self.integral) {
+            op.save_state(w);
+        }
+        self.sliding.save(w);
+        w.bool(self.started);
+    }
+
+    /// Read back what [`SlidingModeLaw::save_state`] wrote into a law of the same tuning.
+    pub fn load_state(&mut self, r: &mut Reader<'_>) -> Result<()> {
+        self.reference.set_memory(r.get()?);
+        for op in self.derivative.iter_mut().chain(self.integral.iter_mut()) {
+            op.load_state(r)?;
+        }
+        self.sliding = r.get()?;
+        self.started = r.bool()?;
+        Ok(())
     }
 
     /// `[S_heave, S_pitch, Ṡ_heave, Ṡ_pitch]` at the last call (Ṡ by finite difference).

@@ -161,11 +161,14 @@ fn sample_road<'py>(
     positive("dt", dt).map_err(to_py)?;
     positive("wheelbase", wheelbase).map_err(to_py)?;
     let n = crate::sim::step_count(duration, dt) + 1;
-    let (front, rear) = py.detach(|| {
-        let mut road =
-            RoadState::new(spec, wheelbase, dt, crate::car::derive_seed(seed, crate::car::ROAD_STREAM));
-        let mut front = Vec::with_capacity(n);
-        let mut rear = Vec::with_capacity(n);
+    // Two f64 series, each also copied into numpy.
+    crate::memory::check_budget("duration", duration, n as f64 * 32.0, "ask for a shorter duration or a larger dt")
+        .map_err(to_py)?;
+    let mut front = crate::memory::try_with_capacity::<f64>("duration", n).map_err(to_py)?;
+    let mut rear = crate::memory::try_with_capacity::<f64>("duration", n).map_err(to_py)?;
+    let mut road = RoadState::new(spec, wheelbase, dt, crate::car::derive_seed(seed, crate::car::ROAD_STREAM))
+        .map_err(to_py)?;
+    let (front, rear) = py.detach(move || {
         let [f, r] = road.heights();
         front.push(f);
         rear.push(r);

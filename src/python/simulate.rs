@@ -14,7 +14,8 @@ use crate::error::{positive, Error};
 use crate::metrics::INDICATORS;
 use crate::plant::{State, STATE_DIM};
 use crate::road::RoadSpec;
-use crate::sim::{run, step_count, RunResult};
+use crate::memory::{check_budget, try_with_capacity};
+use crate::sim::{run_into, step_count, RunResult, Series};
 
 /// Names of the state entries, in order.
 pub(crate) const STATE_NAMES: [&str; STATE_DIM] = [
@@ -109,6 +110,23 @@ pub(crate) fn simulate<'py>(
     let mut car = Car::new(params_from(params)?, &road, fault, dt, seed).map_err(to_py)?;
     car.reset(seed, initial(initial_state)?);
     let steps = step_count(duration, dt);
+    // What the recorded series will take, in Rust and in the numpy copies, before allocating.
+    let control_rows = if record { steps / every + 1 } else { 0 };
+    if record {
+        let per_step = 2.0 * crate::sim::SERIES_BYTES_PER_STEP as f64;
+        let bytes = steps as f64 * per_step + control_rows as f64 * 2.0 * std::mem::size_of::<ControlRow>() as f64;
+        check_budget(
+            "duration",
+            duration,
+            bytes,
+            &format!(
+                "record=True keeps {per_step:.0} bytes per plant step of dt = {dt} s: pass record=False, \
+                 a shorter duration or a larger dt"
+            ),
+        )
+        .map_err(to_py)?;
+    }
+    let series = if record { Some(Series::try_with_capacity(steps).map_err(to_py)?) } else { None };
 
     let mut sliding: Vec<ControlRow> = Vec::new();
     let result = if let Ok(name) = controller.extract::<String>() {
@@ -116,8 +134,11 @@ pub(crate) fn simulate<'py>(
         let mut law = config.build(every as f64 * dt).map_err(to_py)?;
         use crate::control::ControllerKind;
         let keep_control = record && !matches!(config.kind, ControllerKind::Passive | ControllerKind::Lqr);
+        if keep_control {
+            sliding = try_with_capacity("duration (control rows)", control_rows).map_err(to_py)?;
+        }
         let Ok(result) = py.detach(|| {
-            run::<std::convert::Infallible>(&mut car, steps, every, record, |car| {
+            run_into::<std::convert::Infallible>(&mut car, steps, every, series, |car| {
                 let command = law.command(car);
                 if keep_control {
                     let (s, k) = (law.sliding(), law.gains());
@@ -128,7 +149,7 @@ pub(crate) fn simulate<'py>(
         });
         result
     } else if controller.is_callable() {
-        run(&mut car, steps, every, record, |car| call_controller(py, controller, car))?
+        run_into(&mut car, steps, every, series, |car| call_controller(py, controller, car))?
     } else {
         return Err(PyTypeError::new_err(
             "controller must be a name (str) or a callable state -> (front_n, rear_n)",

@@ -3,9 +3,9 @@
 //! around each batch step, persistent output buffers copied into fresh numpy arrays.
 use numpy::ndarray::ArrayView2;
 use numpy::{PyArray1, PyArray2, PyReadonlyArray1, PyReadonlyArray2, PyUntypedArrayMethods, ToPyArray};
-use pyo3::exceptions::{PyTypeError, PyValueError};
+use pyo3::exceptions::{PyRuntimeError, PyTypeError, PyValueError};
 use pyo3::prelude::*;
-use pyo3::types::PyDict;
+use pyo3::types::{PyBytes, PyDict};
 
 use super::controller::{config_from, gain_law_from, gain_mode_config_from};
 use super::fault::Fault;
@@ -19,7 +19,9 @@ use crate::control::{ControllerConfig, ControllerKind};
 use crate::env::{self, ActionMode, EnvConfig, RewardWeights, INFO_DIM};
 use crate::error::{positive, Error};
 use crate::metrics::INDICATORS;
+use crate::memory::try_filled;
 use crate::policy::ReferencePolicy;
+use crate::snapshot::{Reader, Writer};
 
 /// The flat info layout: `(key, start, stop)` column ranges of the info array.
 const INFO_LAYOUT: [(&str, usize, usize); 12] = [
@@ -63,6 +65,19 @@ pub(crate) struct VecCore {
     /// Attached reference policies (`None` once released), indexed by id.
     references: Vec<Option<ReferencePolicy>>,
     reference_out: Vec<f32>,
+    /// Set when a step panicked: the cars are half stepped, every later call refuses.
+    poisoned: Option<String>,
+}
+
+/// Kind name of a `VecCore` snapshot.
+const SNAPSHOT_KIND: &str = "VecCore";
+
+fn panic_message(payload: &(dyn std::any::Any + Send)) -> String {
+    payload
+        .downcast_ref::<&str>()
+        .map(|s| s.to_string())
+        .or_else(|| payload.downcast_ref::<String>().cloned())
+        .unwrap_or_else(|| "unknown panic".to_string())
 }
 
 fn weights_from(d: Option<&Bound<'_, PyDict>>) -> PyResult<RewardWeights> {
@@ -97,6 +112,78 @@ impl VecCore {
         Ok(view.to_pyarray(py))
     }
 
+    /// Error when a step panicked before (the cars are then in an unknown state).
+    fn alive(&self) -> PyResult<()> {
+        match &self.poisoned {
+            None => Ok(()),
+            Some(msg) => Err(PyRuntimeError::new_err(format!(
+                "this environment is closed: a batch worker panicked while stepping ({msg}); \
+                 make a new environment"
+            ))),
+        }
+    }
+
+    /// Buffers and names around `batch`.
+    fn around(batch: Batch) -> Result<Self, Error> {
+        let n = batch.len();
+        let d = batch.obs_dim();
+        let obs_names = batch.cars()[0].config().obs_names();
+        Ok(VecCore {
+            actions: try_filled("num_envs", 2 * n, 0.0)?,
+            obs: try_filled("num_envs", n * d, 0.0)?,
+            reward: try_filled("num_envs", n, 0.0)?,
+            terminated: try_filled("num_envs", n, false)?,
+            truncated: try_filled("num_envs", n, false)?,
+            info: try_filled("num_envs", n * INFO_DIM, 0.0)?,
+            obs_names,
+            references: Vec::new(),
+            reference_out: try_filled("num_envs", 2 * n, 0.0)?,
+            poisoned: None,
+            batch,
+        })
+    }
+
+    fn snapshot(&self) -> Vec<u8> {
+        let mut w = Writer::with_header(SNAPSHOT_KIND);
+        self.batch.save(&mut w);
+        w.f32s(&self.obs);
+        w.f64s(&self.reward);
+        w.bools(&self.terminated);
+        w.bools(&self.truncated);
+        w.f64s(&self.info);
+        w.usize(self.references.len());
+        for r in &self.references {
+            w.bool(r.is_some());
+            if let Some(r) = r {
+                r.save(&mut w);
+            }
+        }
+        w.into_bytes()
+    }
+
+    fn from_snapshot(bytes: &[u8]) -> Result<Self, Error> {
+        let mut r = Reader::with_header(bytes, SNAPSHOT_KIND)?;
+        let batch = Batch::load(&mut r)?;
+        let period = batch.cars()[0].config().control_period();
+        let n = batch.len();
+        let mut core = VecCore::around(batch)?;
+        r.f32s_into("observations", &mut core.obs)?;
+        r.f64s_into("rewards", &mut core.reward)?;
+        r.bools_into("terminated", &mut core.terminated)?;
+        r.bools_into("truncated", &mut core.truncated)?;
+        r.f64s_into("info", &mut core.info)?;
+        let refs = r.len(1)?;
+        for _ in 0..refs {
+            let policy = if r.bool()? { Some(ReferencePolicy::load(period, &mut r)?) } else { None };
+            if policy.as_ref().is_some_and(|p| p.len() != n) {
+                return Err(crate::snapshot::corrupt("a reference policy for another number of cars"));
+            }
+            core.references.push(policy);
+        }
+        r.finish()?;
+        Ok(core)
+    }
+
     fn index(&self, i: i64) -> PyResult<usize> {
         if i < 0 || i as usize >= self.n() {
             return Err(to_py(Error::range("car index", i as f64, format!("[0, {})", self.n()))));
@@ -110,9 +197,9 @@ impl VecCore {
     #[new]
     #[pyo3(signature = (num_envs, *, action_mode="force", road=None, fault=None, params=None,
         control_period=0.01, dt=1e-3, max_episode_steps=1000, reward_weights=None, num_threads=0,
-        preview=0, preview_spacing=0.5, observe_fault=false, observe_state=false,
+        preview=0, preview_spacing=0.5, observe_fault=false, observe_state=false, observe_force=false,
         terminate_on_travel=true, k_max=None, gain_law_params=None, residual_on=None,
-        residual_scale=0.25, seed=0))]
+        residual_scale=0.25, autoreset=true, seed=0))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         num_envs: i64,
@@ -129,11 +216,13 @@ impl VecCore {
         preview_spacing: f64,
         observe_fault: bool,
         observe_state: bool,
+        observe_force: bool,
         terminate_on_travel: bool,
         k_max: Option<(f64, f64)>,
         gain_law_params: Option<&Bound<'_, PyDict>>,
         residual_on: Option<&str>,
         residual_scale: f64,
+        autoreset: bool,
         seed: u64,
     ) -> PyResult<Self> {
         if !(1..=1 << 24).contains(&num_envs) {
@@ -171,6 +260,7 @@ impl VecCore {
             preview_spacing_m: preview_spacing,
             observe_fault,
             observe_state,
+            observe_force,
             terminate_on_travel,
             k_max: k_max.map_or(defaults.k_max, |(a, b)| [a, b]),
             gain_law: gain_law_from(gain_law_params)?,
@@ -181,21 +271,72 @@ impl VecCore {
             residual_scale,
         };
         let n = num_envs as usize;
-        let obs_names = cfg.obs_names();
-        let batch = Batch::new(cfg, n, num_threads as usize, seed).map_err(to_py)?;
-        let d = batch.obs_dim();
-        Ok(VecCore {
-            batch,
-            actions: vec![0.0; 2 * n],
-            obs: vec![0.0; n * d],
-            reward: vec![0.0; n],
-            terminated: vec![false; n],
-            truncated: vec![false; n],
-            info: vec![0.0; n * INFO_DIM],
-            obs_names,
-            references: Vec::new(),
-            reference_out: vec![0.0; 2 * n],
-        })
+        let mut batch = Batch::new(cfg, n, num_threads as usize, seed).map_err(to_py)?;
+        batch.set_autoreset(autoreset);
+        VecCore::around(batch).map_err(to_py)
+    }
+
+    /// Whether a step resets the cars whose episode ended on the previous step (next-step
+    /// autoreset); when false a step refuses while such cars are not reset.
+    #[getter]
+    fn autoreset(&self) -> bool {
+        self.batch.autoreset()
+    }
+
+    /// The whole state as bytes (a versioned snapshot): cars, roads and their random streams,
+    /// faults and samplers, controller memories, attached reference policies, metrics, counters
+    /// and the last outputs. `set_state` (or `VecCore.from_state`) continues bit for bit.
+    fn get_state<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyBytes>> {
+        self.alive()?;
+        Ok(PyBytes::new(py, &self.snapshot()))
+    }
+
+    /// Restore a snapshot of `get_state` taken from this core (same number of cars and
+    /// observation layout); a snapshot of another version or layout raises ValueError and
+    /// changes nothing. Attached reference policies are those of the snapshot.
+    fn set_state(&mut self, state: &[u8]) -> PyResult<()> {
+        let new = VecCore::from_snapshot(state).map_err(to_py)?;
+        if new.n() != self.n() || new.obs_names != self.obs_names {
+            return Err(PyValueError::new_err(format!(
+                "the snapshot is of an environment of {} cars observing {:?}, this one has {} cars \
+                 observing {:?}: restore snapshots into the environment they were taken from (or \
+                 unpickle them into a new one)",
+                new.n(),
+                new.obs_names,
+                self.n(),
+                self.obs_names
+            )));
+        }
+        *self = new;
+        Ok(())
+    }
+
+    /// A core restored from `get_state` bytes.
+    #[staticmethod]
+    fn from_state(state: &[u8]) -> PyResult<Self> {
+        VecCore::from_snapshot(state).map_err(to_py)
+    }
+
+    /// Pickle and `copy.deepcopy`: the state of `get_state`.
+    fn __getstate__<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyBytes>> {
+        self.get_state(py)
+    }
+
+    /// Pickle and `copy.deepcopy`: any snapshot of `get_state` (of any size).
+    fn __setstate__(&mut self, state: &[u8]) -> PyResult<()> {
+        *self = VecCore::from_snapshot(state).map_err(to_py)?;
+        Ok(())
+    }
+
+    /// Pickle: the placeholder `VecCore(1)` that `__setstate__` then replaces.
+    fn __getnewargs__(&self) -> (i64,) {
+        (1,)
+    }
+
+    /// Test hook: car `index`'s next step panics. Not for use outside tests.
+    fn _inject_panic(&mut self, index: i64) -> PyResult<()> {
+        let i = self.index(index)?;
+        self.batch.inject_panic(i).map_err(to_py)
     }
 
     /// Number of cars.
@@ -236,12 +377,14 @@ impl VecCore {
 
     /// Car `index` drives on `road` (a `Road` or `RoadProfile`) from its next reset on.
     fn set_road(&mut self, index: i64, road: AnyRoad<'_>) -> PyResult<()> {
+        self.alive()?;
         let i = self.index(index)?;
         self.batch.set_road(i, road.spec()).map_err(to_py)
     }
 
     /// Car `index` has actuator faults `fault` from its next reset on.
     fn set_fault(&mut self, index: i64, fault: PyRef<'_, Fault>) -> PyResult<()> {
+        self.alive()?;
         let i = self.index(index)?;
         self.batch.set_fault(i, fault.fault).map_err(to_py)
     }
@@ -268,6 +411,7 @@ impl VecCore {
         seed: Option<u64>,
         mask: Option<PyReadonlyArray1<'py, bool>>,
     ) -> PyResult<ResetReturn<'py>> {
+        self.alive()?;
         let mask: Option<Vec<bool>> = mask.map(|m| m.as_array().to_vec());
         self.batch.reset(seed, mask.as_deref(), &mut self.obs, &mut self.info).map_err(to_py)?;
         Ok((self.obs_array(py)?, self.info_array(py)?))
@@ -281,6 +425,7 @@ impl VecCore {
         py: Python<'py>,
         actions: PyReadonlyArray2<'py, f64>,
     ) -> PyResult<StepReturn<'py>> {
+        self.alive()?;
         let n = self.n();
         if actions.shape() != [n, 2] {
             return Err(PyValueError::new_err(format!(
@@ -294,8 +439,18 @@ impl VecCore {
         drop(actions);
         self.batch.check_actions(&self.actions).map_err(to_py)?;
         let VecCore { batch, actions, obs, reward, terminated, truncated, info, .. } = self;
-        py.detach(|| batch.step(actions, StepBuffers { obs, reward, terminated, truncated, info }))
-            .map_err(to_py)?;
+        let outcome = py.detach(|| {
+            std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+                batch.step(actions, StepBuffers { obs, reward, terminated, truncated, info })
+            }))
+        });
+        match outcome {
+            Ok(result) => result.map_err(to_py)?,
+            Err(payload) => {
+                self.poisoned = Some(panic_message(payload.as_ref()));
+                return Err(self.alive().unwrap_err());
+            }
+        }
         Ok((
             self.obs_array(py)?,
             PyArray1::from_slice(py, &self.reward),
@@ -348,6 +503,7 @@ impl VecCore {
     /// (asking again before stepping returns the same actions); a controller is reset when its
     /// car starts a new episode; a car whose episode ended gets zeros (its action is ignored).
     fn reference_actions<'py>(&mut self, py: Python<'py>, id: usize) -> PyResult<Bound<'py, PyArray2<f32>>> {
+        self.alive()?;
         let n = self.n();
         let VecCore { batch, references, reference_out, .. } = self;
         let policy = references.get_mut(id).and_then(Option::as_mut).ok_or_else(|| {
@@ -372,10 +528,11 @@ impl VecCore {
 
     fn __repr__(&self) -> String {
         format!(
-            "VecCore(num_envs={}, obs_dim={}, threads={})",
+            "VecCore(num_envs={}, obs_dim={}, threads={}{})",
             self.n(),
             self.batch.obs_dim(),
-            self.threads()
+            self.threads(),
+            if self.poisoned.is_some() { ", closed" } else { "" }
         )
     }
 }

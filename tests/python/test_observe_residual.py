@@ -117,3 +117,14 @@ def test_benchmark_reward_costs_the_passive_car_about_one_per_step():
         _, r, *_ = env.step(np.zeros((8, 2), dtype=np.float32))
         total += r
     assert 0.8 < float(np.mean(-total / steps)) < 1.2
+
+
+def test_force_observation_is_the_delivered_force():
+    # A biased front actuator: the delivered force is not the commanded one, and it is observed.
+    env = _vec(2, observe_force=True, faults=hg.Fault.bias(200.0, 0.0))
+    names = env.unwrapped._engine.obs_names
+    assert names[-2:] == ["force_front", "force_rear"]
+    env.reset(seed=1)
+    obs, *_, info = env.step(np.full((2, 2), 0.1, dtype=np.float32))
+    np.testing.assert_allclose(info["force"], [[500.0, 300.0]] * 2, rtol=1e-6)
+    np.testing.assert_allclose(obs[:, -2:] * 300.0, info["force"], rtol=1e-5, atol=1e-3)

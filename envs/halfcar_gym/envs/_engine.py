@@ -3,6 +3,7 @@ batch (:class:`halfcar_gym._core.VecCore`), per-car road and fault samplers, and
 
 from __future__ import annotations
 
+import copy
 import math
 import numbers
 from collections.abc import Mapping, Sequence
@@ -29,6 +30,7 @@ DEFAULTS: dict[str, Any] = {
     "preview_spacing": 0.5,
     "observe_fault": False,
     "observe": "sensors",
+    "observe_force": False,
     "terminate_on_travel": True,
     "k_max": None,
     "gain_law_params": None,
@@ -42,6 +44,10 @@ RENDER_MODES = ["rgb_array"]
 #: deflections and the road slope, so the observation holds the whole state ``lqr`` uses).
 OBSERVE_MODES = ("sensors", "state")
 _SEED_LIMIT = 2**63
+#: Version of the env snapshots of ``get_state()`` (the dict around the core's bytes, whose own
+#: format version the Rust core checks); a snapshot of another version raises ValueError.
+ENV_STATE_VERSION = 1
+_STATE_KIND = "halfcar_gym env state"
 
 
 class RoadSampler:
@@ -155,7 +161,7 @@ def check_kwargs(kwargs: Mapping[str, Any]) -> dict[str, Any]:
     cfg["residual_scale"] = _float("residual_scale", cfg["residual_scale"])
     if cfg["observe"] not in OBSERVE_MODES:
         raise ValueError(f"observe = {cfg['observe']!r}: expected one of {list(OBSERVE_MODES)}")
-    for name in ("observe_fault", "terminate_on_travel"):
+    for name in ("observe_fault", "observe_force", "terminate_on_travel"):
         if not isinstance(cfg[name], (bool, np.bool_)):
             raise ValueError(f"{name} = {cfg[name]!r}: expected True or False")
     return cfg
@@ -164,7 +170,7 @@ def check_kwargs(kwargs: Mapping[str, Any]) -> dict[str, Any]:
 class Engine:
     """``num_envs`` cars in one Rust batch, with the samplers and info conversion around it."""
 
-    def __init__(self, num_envs: int, cfg: dict[str, Any], num_threads: int):
+    def __init__(self, num_envs: int, cfg: dict[str, Any], num_threads: int, autoreset: bool = True):
         self.num_envs = num_envs
         self.cfg = cfg
         road, faults = cfg["road"], cfg["faults"]
@@ -186,11 +192,13 @@ class Engine:
             preview_spacing=cfg["preview_spacing"],
             observe_fault=bool(cfg["observe_fault"]),
             observe_state=cfg["observe"] == "state",
+            observe_force=bool(cfg["observe_force"]),
             residual_on=cfg["residual_on"],
             residual_scale=cfg["residual_scale"],
             terminate_on_travel=bool(cfg["terminate_on_travel"]),
             k_max=cfg["k_max"],
             gain_law_params=None if cfg["gain_law_params"] is None else dict(cfg["gain_law_params"]),
+            autoreset=autoreset,
         )
         #: The native (Rust) fault sampler and domain randomisation, private copies.
         self.native_sampler: FaultSampler | None = None
@@ -296,7 +304,12 @@ class Engine:
         else:
             self.core.set_fault(i, _draw(self.fault_sampler, self.car_rngs[i]))
 
-    def step(self, actions: Any) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    def step(
+        self, actions: Any, resample: bool = True
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """One step of the core. With ``resample`` the Python road/fault samplers draw the next
+        episode of each car that ended (for the autoreset that follows); without, the reset that
+        the caller makes draws (``reset`` does)."""
         n = self.num_envs
         try:
             a = np.asarray(actions, dtype=np.float64)
@@ -314,11 +327,65 @@ class Engine:
             raise ValueError(f"actions[{i}][{j}] of car {i} is {a[i, j]}: expected a finite number")
         obs, reward, terminated, truncated, info = self.core.step(np.ascontiguousarray(a))
         self.last_info = info
-        if self.road_sampler is not None or self.fault_sampler is not None:
+        if resample and (self.road_sampler is not None or self.fault_sampler is not None):
             for i in np.flatnonzero(terminated | truncated).tolist():
                 # Drawn now, used by the next-step autoreset (or the next reset).
                 self._resample(i)
         return obs, reward, terminated, truncated, info
+
+    # ---- snapshots --------------------------------------------------------------------------
+    def python_state(self) -> dict[str, Any]:
+        """What lives on the Python side: the per-car numpy generators of the road/fault
+        samplers, the samplers themselves (copied), the seeding flag and the last info."""
+        return {
+            "car_rngs": None if self.car_rngs is None else [g.bit_generator.state for g in self.car_rngs],
+            "seeded": self.seeded,
+            "last_info": None if self.last_info is None else self.last_info.copy(),
+            "native_sampler": None if self.native_sampler is None else self.native_sampler.copy(),
+            "randomisation": None if self.randomisation is None else self.randomisation.copy(),
+            "road_sampler": copy.deepcopy(self.road_sampler),
+            "fault_sampler": copy.deepcopy(self.fault_sampler),
+        }
+
+    def set_python_state(self, state: Mapping[str, Any]) -> Any:
+        """Check ``state`` (of :meth:`python_state`) and return a function that applies it, so
+        that a bad snapshot changes nothing."""
+        missing = sorted({"car_rngs", "seeded", "last_info", "native_sampler", "randomisation"} - set(state))
+        if missing:
+            raise ValueError(f"env state: missing entries {missing} (not a snapshot of get_state())")
+        rngs = None
+        if state["car_rngs"] is not None:
+            if len(state["car_rngs"]) != self.num_envs:
+                raise ValueError(
+                    f"env state: {len(state['car_rngs'])} car generators for an env of {self.num_envs} cars"
+                )
+            rngs = []
+            for st in state["car_rngs"]:
+                g = np.random.Generator(np.random.PCG64())
+                try:
+                    g.bit_generator.state = st
+                except (TypeError, ValueError, KeyError) as e:
+                    raise ValueError(f"env state: a car generator state that numpy refuses: {e}") from e
+                rngs.append(g)
+        native, rand = state["native_sampler"], state["randomisation"]
+        if native is not None and not isinstance(native, FaultSampler):
+            raise ValueError(f"env state: native_sampler = {native!r}: expected None or a FaultSampler")
+        if rand is not None and not isinstance(rand, DomainRandomisation):
+            raise ValueError(f"env state: randomisation = {rand!r}: expected None or a DomainRandomisation")
+        last = state["last_info"]
+
+        def apply() -> None:
+            self.car_rngs = rngs
+            self.seeded = bool(state["seeded"])
+            self.last_info = None if last is None else np.array(last, dtype=np.float64)
+            self.native_sampler = None if native is None else native.copy()
+            self.randomisation = None if rand is None else rand.copy()
+            if "road_sampler" in state:
+                self.road_sampler = copy.deepcopy(state["road_sampler"])
+            if "fault_sampler" in state:
+                self.fault_sampler = copy.deepcopy(state["fault_sampler"])
+
+        return apply
 
     # ---- info -------------------------------------------------------------------------------
     def info_dict(self, info: np.ndarray, row: int | None = None) -> dict[str, Any]:
@@ -343,6 +410,86 @@ class Engine:
             else:
                 out[key] = block.copy()
         return out
+
+
+class Snapshots:
+    """``get_state``/``set_state`` and pickling, shared by the single and the vector env.
+
+    A state is a dict: ``version`` (:data:`ENV_STATE_VERSION`), ``env`` (the class name), ``core``
+    (the Rust batch's bytes: cars, roads and their RNG positions, rear delay lines, previews,
+    faults and samplers, controller memories of attached reference policies and residual base
+    controllers, metrics, episode counters), ``engine`` (the Python samplers and their numpy
+    generators), ``np_random`` and ``env_extra`` (the env's own flags). ``set_state`` restores it
+    in place: the env (and every ``ReferencePolicy`` attached to it) then continues bit for bit as
+    it did after ``get_state``."""
+
+    _engine: Engine
+
+    def _extra_state(self) -> dict[str, Any]:
+        return {}
+
+    def _set_extra_state(self, extra: Mapping[str, Any]) -> None:
+        pass
+
+    def get_state(self) -> dict[str, Any]:
+        """A snapshot of the whole state, to branch an episode with :meth:`set_state`."""
+        rng = getattr(self, "_np_random", None)
+        return {
+            "kind": _STATE_KIND,
+            "version": ENV_STATE_VERSION,
+            "env": type(self).__name__,
+            "core": self._engine.core.get_state(),
+            "engine": self._engine.python_state(),
+            "np_random": None
+            if rng is None
+            else (rng.bit_generator.state, getattr(self, "_np_random_seed", None)),
+            "env_extra": self._extra_state(),
+        }
+
+    def set_state(self, state: Mapping[str, Any]) -> None:
+        """Restore a snapshot of :meth:`get_state` taken from this env (same class, number of
+        cars and observation layout). Anything else raises ValueError and changes nothing."""
+        if not isinstance(state, Mapping) or state.get("kind") != _STATE_KIND:
+            raise ValueError(f"state = {type(state).__name__}: expected a snapshot dict of get_state()")
+        version = state.get("version")
+        if version != ENV_STATE_VERSION:
+            raise ValueError(
+                f"env state version = {version!r}: expected {ENV_STATE_VERSION} (this release of "
+                "halfcar_gym reads only its own snapshots; rebuild the env from its arguments instead)"
+            )
+        if state.get("env") != type(self).__name__:
+            raise ValueError(f"env state of a {state.get('env')}: expected one of a {type(self).__name__}")
+        core = state.get("core")
+        if not isinstance(core, (bytes, bytearray)):
+            raise ValueError("env state: 'core' must be the bytes of VecCore.get_state()")
+        apply = self._engine.set_python_state(state.get("engine") or {})
+        rng = None
+        if state.get("np_random") is not None:
+            st, seed = state["np_random"]
+            rng = np.random.Generator(np.random.PCG64())
+            try:
+                rng.bit_generator.state = st
+            except (TypeError, ValueError, KeyError) as e:
+                raise ValueError(f"env state: an np_random state that numpy refuses: {e}") from e
+        self._engine.core.set_state(bytes(core))  # validates everything before changing anything
+        apply()
+        if rng is not None:
+            self._np_random, self._np_random_seed = rng, seed
+        self._set_extra_state(state.get("env_extra") or {})
+
+    def __getstate__(self) -> dict[str, Any]:
+        return {**self.__dict__, "_halfcar_state_version": ENV_STATE_VERSION}
+
+    def __setstate__(self, d: dict[str, Any]) -> None:
+        version = d.get("_halfcar_state_version")
+        if version != ENV_STATE_VERSION:
+            raise ValueError(
+                f"pickled halfcar_gym env of state version {version!r}: this release reads version "
+                f"{ENV_STATE_VERSION} only (rebuild the env from its arguments instead)"
+            )
+        d = dict(d)
+        del d["_halfcar_state_version"]
+        self.__dict__.update(d)
 
 
 class SamplerControls:

@@ -9,12 +9,12 @@ import numpy as np
 from gymnasium import spaces
 
 from . import render as _render
-from ._engine import RENDER_MODES, Engine, SamplerControls, check_kwargs
+from ._engine import RENDER_MODES, Engine, SamplerControls, Snapshots, check_kwargs
 
 OBS_CLIP = 10.0
 
 
-class HalfCarEnv(SamplerControls, gym.Env[np.ndarray, np.ndarray]):
+class HalfCarEnv(Snapshots, SamplerControls, gym.Env[np.ndarray, np.ndarray]):
     """
     ## Description
 
@@ -127,6 +127,13 @@ class HalfCarEnv(SamplerControls, gym.Env[np.ndarray, np.ndarray]):
     ``reset(options=...)`` takes ``road`` and ``fault`` (applied from this reset on; ``fault`` not with
     a ``FaultSampler``). The draws of episode k of a car seeded s are
     ``FaultSampler.draw(s, k)`` and ``DomainRandomisation.draw(s, k)`` (k = 0 the seeded reset).
+
+    ## Snapshots
+
+    ``copy.deepcopy(env)`` and ``pickle`` copy the whole state (plant, road and its random stream,
+    faults, samplers, controller memories, metrics, counters): the copy continues bit for bit like
+    the original. ``s = env.unwrapped.get_state()`` / ``env.unwrapped.set_state(s)`` branch an
+    episode in place; snapshots are versioned (another version raises ValueError).
 
     ## Version History
     * v0: initial version (with fault samplers, domain randomisation and the fault/episode info;

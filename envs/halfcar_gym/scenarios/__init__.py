@@ -183,6 +183,12 @@ def load(name: str | Path) -> Suite:
     return _Parser(path, text).suite(data)
 
 
+def _toml_type(value: Any) -> str:
+    """The TOML name of a parsed value's type, for error messages."""
+    names = {bool: "boolean", int: "integer", float: "float", str: "string", builtins.list: "array"}
+    return names.get(type(value), type(value).__name__)
+
+
 class _Parser:
     def __init__(self, path: Path, text: str):
         self.path = path
@@ -211,7 +217,16 @@ class _Parser:
 
     def error(self, where: str, msg: str, line: int | None = None) -> ValueError:
         at = f" (line {line})" if line is not None else ""
-        return ValueError(f"{self.path}{at}: {where}: {msg}")
+        err = ValueError(f"{self.path}{at}: {where}: {msg}")
+        err.problem = (f"(line {line}) " if line is not None else "") + f"{where}: {msg}"  # type: ignore[attr-defined]
+        return err
+
+    def combined(self, problems: builtins.list[ValueError]) -> ValueError:
+        """One error for all the problems found (the first alone when there is one)."""
+        if len(problems) == 1:
+            return problems[0]
+        parts = [getattr(e, "problem", str(e)) for e in problems]
+        return ValueError(f"{self.path}: {len(parts)} problems: " + "; ".join(parts))
 
     def suite(self, data: dict[str, Any]) -> Suite:
         known = {
@@ -225,68 +240,76 @@ class _Parser:
             "scenario",
             "generate",
         }
+        # Every problem of the file is reported at once (header, then each scenario), so that a
+        # missing header key does not hide a bad scenario field.
+        problems: builtins.list[ValueError] = []
+
+        def check(fn: Any, *args: Any) -> Any:
+            try:
+                return fn(*args)
+            except ValueError as e:
+                problems.append(e)
+                return None
+
         unknown = sorted(set(data) - known)
         if unknown:
-            raise self.error(
-                unknown[0], f"unknown key: expected some of {sorted(known)}", self._line_of(unknown[0])
+            problems.append(
+                self.error(
+                    unknown[0], f"unknown key: expected some of {sorted(known)}", self._line_of(unknown[0])
+                )
             )
         name = data.get("suite")
-        if name != self.path.stem:
-            raise self.error(
-                "suite", f"= {name!r}: expected the file name {self.path.stem!r}", self._line_of("suite")
+        if "suite" not in data:
+            problems.append(
+                self.error(
+                    "suite", f"missing: expected suite = {self.path.stem!r} (the file's name) at the top"
+                )
+            )
+        elif name != self.path.stem:
+            problems.append(
+                self.error(
+                    "suite", f"= {name!r}: expected the file name {self.path.stem!r}", self._line_of("suite")
+                )
             )
         version = data.get("version")
         if isinstance(version, bool) or not isinstance(version, int) or version < 1:
-            raise self.error("version", f"= {version!r}: expected an integer >= 1", self._line_of("version"))
-        duration = self.number("duration", data.get("duration"), self._line_of("duration"))
-        dt = self.number("dt", data.get("dt", 1e-3), self._line_of("dt"))
+            what = "missing" if "version" not in data else f"= {version!r}"
+            problems.append(
+                self.error("version", f"{what}: expected an integer >= 1", self._line_of("version"))
+            )
+        duration = check(self.number, "duration", data.get("duration"), self._line_of("duration"))
+        dt = check(self.number, "dt", data.get("dt", 1e-3), self._line_of("dt"))
         seeds = data.get("seeds", [0])
         if (
             not isinstance(seeds, builtins.list)
             or not seeds
             or not all(isinstance(s, int) and not isinstance(s, bool) and 0 <= s < 2**62 for s in seeds)
         ):
-            raise self.error(
-                "seeds", f"= {seeds!r}: expected a non-empty list of integers >= 0", self._line_of("seeds")
+            problems.append(
+                self.error(
+                    "seeds",
+                    f"= {seeds!r}: expected a non-empty list of integers >= 0",
+                    self._line_of("seeds"),
+                )
             )
-        base_params = self.params("params", data.get("params", {}), self._line_of("params"))
+            seeds = [0]
+        base_params = check(self.params, "params", data.get("params", {}), self._line_of("params")) or {}
         common = {"suite": name, "version": version, "duration": duration, "dt": dt, "seeds": tuple(seeds)}
         scenarios: builtins.list[Scenario] = []
         entries = data.get("scenario", [])
         if not isinstance(entries, builtins.list):
-            raise self.error("scenario", "expected [[scenario]] tables", self._line_of("scenario"))
+            problems.append(self.error("scenario", "expected [[scenario]] tables", self._line_of("scenario")))
+            entries = []
         for i, entry in enumerate(entries):
-            line = self.scenario_lines[i] if i < len(self.scenario_lines) else None
-            where = f"scenario[{i}]"
-            if not isinstance(entry, dict):
-                raise self.error(where, "expected a table", line)
-            unknown = sorted(set(entry) - {"name", "road", "fault", "params"})
-            if unknown:
-                raise self.error(
-                    f"{where}.{unknown[0]}", "unknown key: expected name, road, fault, params", line
-                )
-            sname = entry.get("name")
-            if not isinstance(sname, str) or not sname:
-                raise self.error(
-                    f"{where}.name", f"= {sname!r}: expected a non-empty string", self._field_line(i, "name")
-                )
-            params = {
-                **base_params,
-                **self.params(f"{where}.params", entry.get("params", {}), self._field_line(i, "params")),
-            }
-            scenarios.append(
-                Scenario(
-                    name=sname,
-                    road=self.road(f"{where}.road", entry.get("road"), self._field_line(i, "road")),
-                    fault=self.fault(
-                        f"{where}.fault", entry.get("fault", {"kind": "none"}), self._field_line(i, "fault")
-                    ),
-                    params=params,
-                    **common,
-                )
-            )
+            try:
+                scenarios.append(self.scenario(i, entry, base_params, common))
+            except ValueError as e:
+                problems.append(e)
         if "generate" in data:
-            scenarios.extend(self.generate(data["generate"], base_params, common))
+            generated = check(self.generate, data["generate"], base_params, common)
+            scenarios.extend(generated or [])
+        if problems:
+            raise self.combined(problems)
         if not scenarios:
             raise self.error("scenario", "the suite has no scenarios ([[scenario]] or [generate])")
         names = [s.name for s in scenarios]
@@ -295,6 +318,36 @@ class _Parser:
             raise self.error("scenario", f"duplicate scenario name(s) {dup}")
         return Suite(name, version, str(data.get("description", "")), tuple(scenarios), self.path)
 
+    def scenario(
+        self, i: int, entry: Any, base_params: dict[str, float | str], common: dict[str, Any]
+    ) -> Scenario:
+        line = self.scenario_lines[i] if i < len(self.scenario_lines) else None
+        where = f"scenario[{i}]"
+        if not isinstance(entry, dict):
+            raise self.error(where, "expected a table", line)
+        unknown = sorted(set(entry) - {"name", "road", "fault", "params"})
+        if unknown:
+            raise self.error(f"{where}.{unknown[0]}", "unknown key: expected name, road, fault, params", line)
+        sname = entry.get("name")
+        if not isinstance(sname, str) or not sname:
+            what = "missing" if "name" not in entry else f"= {sname!r}"
+            raise self.error(
+                f"{where}.name", f"{what}: expected a non-empty string", self._field_line(i, "name")
+            )
+        params = {
+            **base_params,
+            **self.params(f"{where}.params", entry.get("params", {}), self._field_line(i, "params")),
+        }
+        return Scenario(
+            name=sname,
+            road=self.road(f"{where}.road", entry.get("road"), self._field_line(i, "road")),
+            fault=self.fault(
+                f"{where}.fault", entry.get("fault", {"kind": "none"}), self._field_line(i, "fault")
+            ),
+            params=params,
+            **common,
+        )
+
     def number(self, where: str, value: Any, line: int | None) -> float:
         if (
             isinstance(value, bool)
@@ -302,7 +355,8 @@ class _Parser:
             or not value > 0
             or value == float("inf")
         ):
-            raise self.error(where, f"= {value!r}: expected a finite number > 0", line)
+            what = "missing" if value is None else f"= {value!r}"
+            raise self.error(where, f"{what}: expected a finite number > 0", line)
         return float(value)
 
     def params(self, where: str, value: Any, line: int | None) -> dict[str, float | str]:
@@ -316,8 +370,19 @@ class _Parser:
 
     def road(self, where: str, spec: Any, line: int | None) -> Road:
         if not isinstance(spec, dict):
+            got = (
+                "missing"
+                if spec is None
+                else f"= {spec!r} (an {_toml_type(spec)})"
+                if _toml_type(spec)[0] in "aeiou"
+                else f"= {spec!r} (a {_toml_type(spec)})"
+            )
             raise self.error(
-                where, f"= {spec!r}: expected a table with kind = one of {builtins.list(_ROAD_KINDS)}", line
+                where,
+                f"{got}: expected a table such as "
+                '{ kind = "iso8608", class = "B", speed_kmh = 60.0 }, '
+                f"kind one of {builtins.list(_ROAD_KINDS)}",
+                line,
             )
         args = dict(spec)
         kind = args.pop("kind", None)
@@ -395,8 +460,9 @@ class _Parser:
         count, draw_seed = gen.get("count"), gen.get("draw_seed")
         for key, value in (("count", count), ("draw_seed", draw_seed)):
             if isinstance(value, bool) or not isinstance(value, int) or value < (1 if key == "count" else 0):
+                what = "missing" if key not in gen else f"= {value!r}"
                 raise self.error(
-                    f"generate.{key}", f"= {value!r}: expected an integer >= {int(key == 'count')}", line
+                    f"generate.{key}", f"{what}: expected an integer >= {int(key == 'count')}", line
                 )
         pattern = gen.get("name", "generated-{index}")
         road = self.road("generate.road", gen.get("road"), line)
