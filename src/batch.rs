@@ -12,9 +12,9 @@ use crate::env::{EnvCar, EnvConfig, StepResult, INFO_DIM};
 use crate::error::{Error, Result};
 use crate::fault::Fault;
 use crate::fault_sampler::FaultSamplerConfig;
+use crate::memory::{check_budget, try_with_capacity};
 use crate::policy::{self, ReferencePolicy};
 use crate::randomisation::DomainRandomisation;
-use crate::memory::{check_budget, try_with_capacity};
 use crate::road::RoadSpec;
 use crate::snapshot::{Reader, Snap, Writer};
 
@@ -286,7 +286,8 @@ impl Batch {
             let ended: Vec<usize> = (0..self.cars.len()).filter(|&i| self.cars[i].needs_reset()).collect();
             if !ended.is_empty() {
                 let shown: Vec<String> = ended.iter().take(10).map(|i| i.to_string()).collect();
-                let more = if ended.len() > 10 { format!(" and {} more", ended.len() - 10) } else { String::new() };
+                let more =
+                    if ended.len() > 10 { format!(" and {} more", ended.len() - 10) } else { String::new() };
                 return Err(Error::invalid(
                     "step",
                     format!("cars [{}]{more} whose episode ended", shown.join(", ")),

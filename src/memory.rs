@@ -43,7 +43,11 @@ pub fn check_budget(field: &str, value: f64, bytes: f64, hint: &str) -> Result<(
     Err(Error::range(
         field,
         value,
-        format!("a value whose memory fits: it needs about {}, {} are available; {hint}", human(bytes), human(have)),
+        format!(
+            "a value whose memory fits: it needs about {}, {} are available; {hint}",
+            human(bytes),
+            human(have)
+        ),
     ))
 }
 
@@ -56,7 +60,9 @@ pub fn check_samples(field: &str, value: f64, count: f64, what: &str) -> Result<
     Err(Error::range(
         field,
         value,
-        format!("a value for which {what} holds at most {MAX_BUFFER_SAMPLES} samples (it would hold {count:.3e})"),
+        format!(
+            "a value for which {what} holds at most {MAX_BUFFER_SAMPLES} samples (it would hold {count:.3e})"
+        ),
     ))
 }
 

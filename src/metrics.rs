@@ -1,7 +1,7 @@
 //! Running RMS of the paper's six indicators (eq. 44), ISO 2631-1 Wk-weighted body acceleration,
 //! travel-limit hits, tire lift-off and peak force.
-use crate::iso2631::WkFilter;
 use crate::error::Result;
+use crate::iso2631::WkFilter;
 use crate::plant::Outputs;
 use crate::snapshot::{Reader, Snap, Writer};
 

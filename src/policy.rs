@@ -83,7 +83,23 @@ impl ReferencePolicy {
             }
         }
         let period = env.control_period();
-        let controllers = (0..cars).map(|_| config.build(period)).collect::<Result<Vec<_>>>()?;
+        let first = config.build(period)?;
+        // Memories sized by the tuning (e.g. `memory_s` of the fractional operators), times the
+        // cars, checked before building the others.
+        let mut probe = Writer::new();
+        first.save_state(&mut probe);
+        let each = (3 * probe.len() + std::mem::size_of::<Slot>() + 64) as f64;
+        crate::memory::check_budget(
+            "controller memory (memory_s)",
+            config.sliding.memory_s,
+            each * cars as f64,
+            "use a shorter memory_s or fewer cars",
+        )?;
+        let mut controllers = crate::memory::try_with_capacity("reference policy cars", cars)?;
+        controllers.push(first);
+        for _ in 1..cars {
+            controllers.push(config.build(period)?);
+        }
         Ok(ReferencePolicy { config, mode: env.action_mode, controllers, slots: vec![Slot::default(); cars] })
     }
 

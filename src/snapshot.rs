@@ -558,7 +558,12 @@ impl Snap for RoadSpec {
                 two_sided: r.bool()?,
             },
             2 => RoadSpec::Literal { roughness: r.f64()?, f0_hz: r.f64()?, speed_mps: r.f64()? },
-            3 => RoadSpec::Bump { height_m: r.f64()?, length_m: r.f64()?, start_s: r.f64()?, speed_mps: r.f64()? },
+            3 => RoadSpec::Bump {
+                height_m: r.f64()?,
+                length_m: r.f64()?,
+                start_s: r.f64()?,
+                speed_mps: r.f64()?,
+            },
             _ => RoadSpec::Profile { front: r.get()?, rear: r.get()?, dt: r.f64()?, speed_mps: r.f64()? },
         };
         checked(spec, RoadSpec::validate)
@@ -716,7 +721,9 @@ impl Snap for SlidingParams {
 
 impl Snap for RbfParams {
     fn save(&self, w: &mut Writer) {
-        for v in [self.eta, self.momentum, self.leakage, self.k_min, self.k_max, self.s_scale, self.s_dot_scale] {
+        for v in
+            [self.eta, self.momentum, self.leakage, self.k_min, self.k_max, self.s_scale, self.s_dot_scale]
+        {
             w.f64(v);
         }
     }
@@ -748,7 +755,8 @@ impl Snap for FtcParams {
 
 impl Snap for LqrParams {
     fn save(&self, w: &mut Writer) {
-        for v in [self.speed_mps, self.body_acc, self.pitch_acc, self.deflection, self.tire_load, self.effort] {
+        for v in [self.speed_mps, self.body_acc, self.pitch_acc, self.deflection, self.tire_load, self.effort]
+        {
             w.f64(v);
         }
     }
@@ -803,7 +811,9 @@ impl Snap for ActionMode {
 
 impl Snap for RewardWeights {
     fn save(&self, w: &mut Writer) {
-        for v in [self.body_acc, self.pitch_acc, self.deflection, self.tire_load, self.effort, self.termination] {
+        for v in
+            [self.body_acc, self.pitch_acc, self.deflection, self.tire_load, self.effort, self.termination]
+        {
             w.f64(v);
         }
     }

@@ -11,7 +11,7 @@ const WHEELBASE: f64 = 2.4;
 
 /// `n` front/rear height pairs, starting with the heights at t = 0.
 fn drive(spec: &RoadSpec, wheelbase: f64, dt: f64, seed: u64, n: usize) -> (Vec<f64>, Vec<f64>) {
-    let mut road = RoadState::new(spec, wheelbase, dt, seed);
+    let mut road = RoadState::new(spec, wheelbase, dt, seed).unwrap();
     let mut front = Vec::with_capacity(n);
     let mut rear = Vec::with_capacity(n);
     let h = road.heights();
@@ -351,4 +351,16 @@ fn literal_road_is_much_rougher_than_iso() {
     let ratio = rms(&c) / rms(&d);
     println!("literal (f0 = 0.01 Hz)/ISO B RMS over 500 s: {ratio:.2}");
     assert!(ratio > 5.0, "ratio {ratio}");
+}
+
+#[test]
+fn buffers_a_user_sizes_are_bounded_with_an_error_not_an_abort() {
+    let slow = RoadSpec::Flat { speed_mps: 1e-7 };
+    let err = RoadState::new(&slow, 2.4, 1e-3, 0).unwrap_err().to_string();
+    assert!(err.contains("speed_mps") && err.contains("rear delay line"), "{err}");
+    let long = RoadSpec::Profile { front: vec![0.0, 0.1].into(), rear: None, dt: 1e9, speed_mps: 10.0 };
+    let err = RoadState::new(&long, 2.4, 1e-3, 0).unwrap_err().to_string();
+    assert!(err.contains("dt") && err.contains("resampled"), "{err}");
+    assert!(halfcar::memory::try_with_capacity::<f64>("x", usize::MAX / 2).is_err());
+    assert!(halfcar::memory::check_budget("duration", 1e9, 1e18, "less").is_err());
 }

@@ -243,7 +243,9 @@ impl Controller for RbfScheduled {
             n.load_state(r)?;
         }
         if r.bool()? != self.ftc.is_some() {
-            return Err(crate::snapshot::corrupt("a fault-tolerance estimator that the controller does not have"));
+            return Err(crate::snapshot::corrupt(
+                "a fault-tolerance estimator that the controller does not have",
+            ));
         }
         match &mut self.ftc {
             Some(ftc) => ftc.load_state(r),

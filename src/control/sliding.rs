@@ -139,7 +139,9 @@ impl Operator {
 
     fn load_state(&mut self, r: &mut Reader<'_>) -> Result<()> {
         if r.bool()? != self.0.is_some() {
-            return Err(crate::snapshot::corrupt("a fractional operator where the law has none (or none where it has one)"));
+            return Err(crate::snapshot::corrupt(
+                "a fractional operator where the law has none (or none where it has one)",
+            ));
         }
         match &mut self.0 {
             Some(op) => op.load_state(r),

@@ -162,12 +162,18 @@ fn sample_road<'py>(
     positive("wheelbase", wheelbase).map_err(to_py)?;
     let n = crate::sim::step_count(duration, dt) + 1;
     // Two f64 series, each also copied into numpy.
-    crate::memory::check_budget("duration", duration, n as f64 * 32.0, "ask for a shorter duration or a larger dt")
-        .map_err(to_py)?;
+    crate::memory::check_budget(
+        "duration",
+        duration,
+        n as f64 * 32.0,
+        "ask for a shorter duration or a larger dt",
+    )
+    .map_err(to_py)?;
     let mut front = crate::memory::try_with_capacity::<f64>("duration", n).map_err(to_py)?;
     let mut rear = crate::memory::try_with_capacity::<f64>("duration", n).map_err(to_py)?;
-    let mut road = RoadState::new(spec, wheelbase, dt, crate::car::derive_seed(seed, crate::car::ROAD_STREAM))
-        .map_err(to_py)?;
+    let mut road =
+        RoadState::new(spec, wheelbase, dt, crate::car::derive_seed(seed, crate::car::ROAD_STREAM))
+            .map_err(to_py)?;
     let (front, rear) = py.detach(move || {
         let [f, r] = road.heights();
         front.push(f);

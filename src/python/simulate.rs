@@ -11,10 +11,10 @@ use super::road::{Road, RoadProfile};
 use super::to_py;
 use crate::car::Car;
 use crate::error::{positive, Error};
+use crate::memory::{check_budget, try_with_capacity};
 use crate::metrics::INDICATORS;
 use crate::plant::{State, STATE_DIM};
 use crate::road::RoadSpec;
-use crate::memory::{check_budget, try_with_capacity};
 use crate::sim::{run_into, step_count, RunResult, Series};
 
 /// Names of the state entries, in order.
@@ -114,7 +114,8 @@ pub(crate) fn simulate<'py>(
     let control_rows = if record { steps / every + 1 } else { 0 };
     if record {
         let per_step = 2.0 * crate::sim::SERIES_BYTES_PER_STEP as f64;
-        let bytes = steps as f64 * per_step + control_rows as f64 * 2.0 * std::mem::size_of::<ControlRow>() as f64;
+        let bytes =
+            steps as f64 * per_step + control_rows as f64 * 2.0 * std::mem::size_of::<ControlRow>() as f64;
         check_budget(
             "duration",
             duration,

@@ -18,8 +18,8 @@ use crate::batch::{Batch, StepBuffers};
 use crate::control::{ControllerConfig, ControllerKind};
 use crate::env::{self, ActionMode, EnvConfig, RewardWeights, INFO_DIM};
 use crate::error::{positive, Error};
-use crate::metrics::INDICATORS;
 use crate::memory::try_filled;
+use crate::metrics::INDICATORS;
 use crate::policy::ReferencePolicy;
 use crate::snapshot::{Reader, Writer};
 

@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 from gymnasium.error import ResetNeeded
 from gymnasium.vector import AutoresetMode
-from hypothesis import HealthCheck, settings
+from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 from hypothesis.stateful import RuleBasedStateMachine, initialize, invariant, precondition, rule
 
@@ -37,7 +37,9 @@ class VectorEnvMachine(RuleBasedStateMachine):
         period=st.sampled_from([0.002, 0.01]),
     )
     def make(self, n, mode, preview, observe_fault, faults, autoreset, steps, period):
-        fault = {"sampler": hg.FaultSampler(), "fixed": hg.Fault.dead(True, False, onset=0.01), None: None}[faults]
+        fault = {"sampler": hg.FaultSampler(), "fixed": hg.Fault.dead(True, False, onset=0.01), None: None}[
+            faults
+        ]
         self.env = gym.make_vec(
             ENV_ID,
             num_envs=n,
@@ -92,8 +94,6 @@ class VectorEnvMachine(RuleBasedStateMachine):
             "option": {"weather": value},
         }[bad]
         seed = value if bad == "seed" else None
-        if bad == "seed" and isinstance(value, str):
-            seed = -1
         self._rejected(lambda: self.env.reset(seed=seed, options=options), ValueError)
 
     @rule(data=st.data())
@@ -160,36 +160,30 @@ class VectorEnvMachine(RuleBasedStateMachine):
 
 
 VectorEnvMachine.TestCase.settings = settings(
-    max_examples=25,
-    stateful_step_count=25,
+    max_examples=60,
+    stateful_step_count=40,
     deadline=None,
     suppress_health_check=[HealthCheck.too_slow],
 )
 TestVectorEnvMachine = VectorEnvMachine.TestCase
 
 
-@settings(max_examples=40, deadline=None)
-@pytest.mark.parametrize("_", [0])
-def test_bad_make_kwargs_raise_value_error_and_good_ones_make_a_working_env(_):
-    from hypothesis import given
-
-    @given(
-        preview=st.one_of(st.integers(-3, 70), floats),
-        period=st.one_of(floats, st.integers(-1, 3)),
-        steps=st.one_of(st.integers(-2, 5), floats),
-        mode=st.sampled_from(["force", "gain", "torque", 3]),
-    )
-    @settings(max_examples=40, deadline=None)
-    def check(preview, period, steps, mode):
-        try:
-            env = gym.make(
-                ENV_ID, preview=preview, control_period=period, max_episode_steps=steps, action_mode=mode
-            )
-        except ValueError:
-            return
-        obs, _ = env.reset(seed=0)
-        assert obs in env.observation_space
-        obs, reward, *_ = env.step(env.action_space.sample())
-        assert obs in env.observation_space and np.isfinite(reward)
-
-    check()
+@given(
+    preview=st.one_of(st.integers(-3, 70), floats),
+    period=st.one_of(floats, st.integers(-1, 3)),
+    steps=st.one_of(st.integers(-2, 5), floats),
+    mode=st.sampled_from(["force", "gain", "torque", 3]),
+)
+@settings(max_examples=80, deadline=None)
+def test_bad_make_kwargs_raise_value_error_and_good_ones_make_a_working_env(preview, period, steps, mode):
+    try:
+        # The class itself: gymnasium.make intercepts max_episode_steps (TimeLimit) and types it.
+        env = hg.envs.HalfCarEnv(
+            preview=preview, control_period=period, max_episode_steps=steps, action_mode=mode
+        )
+    except ValueError:
+        return
+    obs, _ = env.reset(seed=0)
+    assert obs in env.observation_space
+    obs, reward, *_ = env.step(env.action_space.sample())
+    assert obs in env.observation_space and np.isfinite(reward)

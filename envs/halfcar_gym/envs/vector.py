@@ -14,7 +14,7 @@ from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
 from . import render as _render
-from ._engine import RENDER_MODES, Engine, SamplerControls, Snapshots, check_kwargs
+from ._engine import _SEED_LIMIT, RENDER_MODES, Engine, SamplerControls, Snapshots, _int, check_kwargs
 from .half_car import OBS_CLIP, _default_geometry
 
 
@@ -104,6 +104,8 @@ class HalfCarVectorEnv(Snapshots, SamplerControls, VectorEnv):
     def reset(
         self, *, seed: int | None = None, options: dict[str, Any] | None = None
     ) -> tuple[np.ndarray, dict[str, Any]]:
+        if seed is not None:  # checked before anything (np_random included) changes
+            _int("seed", seed, 0, _SEED_LIMIT - self.num_envs)
         super().reset(seed=seed)
         mask = (options or {}).get("reset_mask")
         obs, info = self._engine.reset(seed, options, self.np_random)
