@@ -2,8 +2,9 @@
 
 * ``halfcar_gym/HalfCar-v0``: the env with its keyword defaults (force mode, control every 10 ms,
   1000-step episodes).
-* ``halfcar_gym/HalfCarBench-v0`` and ``halfcar_gym/HalfCarGainBench-v0``: the benchmark setting in force and
-  gain mode, :data:`BENCHMARK_KWARGS` (control every 10 ms, 5 s episodes, balanced reward); docs/api.md says why.
+* ``halfcar_gym/HalfCarBench-v0`` and ``halfcar_gym/HalfCarGainBench-v0``: the benchmark setting
+  in force and gain mode, :data:`BENCHMARK_KWARGS` (control every 10 ms, 5 s episodes, balanced
+  reward); docs/api.md says why.
 """
 
 import gymnasium

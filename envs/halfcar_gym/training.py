@@ -10,8 +10,9 @@
 * The env is ``to_sb3(make_vec(env_id, n_envs, vectorization_mode="vector_entry_point", ...))`` under
   ``VecMonitor`` and ``VecNormalize``; the statistics are saved with the model.
 * Seeds: training car i of seed S starts from seed ``TRAIN_SEED_BASE * (S + 1) + i`` and the
-  evaluation callback's car i drives seed ``EVAL_SEED_BASE + i`` at every evaluation; the benchmark's scenario suites use small
-  seeds (0..99), so no training or model-selection episode shares a road with the benchmark.
+  evaluation callback's car i drives seed ``EVAL_SEED_BASE + i`` at every evaluation; the
+  benchmark's scenario suites use small seeds (0..99), so no training or model-selection episode
+  shares a road with the benchmark.
 * Fault curriculum (``faults="curriculum"``): a :class:`~halfcar_gym.FaultSampler` whose severity a
   :class:`~halfcar_gym.curriculum.FaultCurriculumCallback` raises linearly from 0 to 1 over the
   first third of training; ``exclude_kinds`` removes kinds (held-out fault kinds).

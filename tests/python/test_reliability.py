@@ -65,11 +65,13 @@ def test_vector_step_before_reset_raises():
 def test_submodules_load_lazily_without_torch():
     code = (
         "import sys, halfcar_gym as hg\n"
-        "heavy = [m for m in ('torch', 'stable_baselines3', 'sb3_contrib', 'matplotlib', 'pymoo') if m in sys.modules]\n"
+        "heavy = ('torch', 'stable_baselines3', 'sb3_contrib', 'matplotlib', 'pymoo')\n"
+        "heavy = [m for m in heavy if m in sys.modules]\n"
         "assert not heavy, heavy\n"
         "import numpy as np\n"
         "assert hg.fractional.gl(np.ones(4), 0.5, 0.01).shape == (4,)\n"
-        "for name in ('curriculum', 'policies', 'scenarios', 'tuning', 'evaluate', 'benchmark', 'training'):\n"
+        "light = ('curriculum', 'policies', 'scenarios', 'tuning', 'evaluate', 'benchmark', 'training')\n"
+        "for name in light:\n"
         "    assert getattr(hg, name).__name__ == 'halfcar_gym.' + name\n"
         "assert 'torch' not in sys.modules, 'a light submodule pulled torch'\n"
         "assert callable(hg.sb3.to_sb3) and callable(hg.agents.list)\n"

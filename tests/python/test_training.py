@@ -40,8 +40,9 @@ TINY = {
 @pytest.mark.parametrize("algo", ALGOS)
 def test_tiny_training_run_saves_a_loadable_agent(tmp_path, algo, mode):
     faults = "curriculum" if algo == "ppo" else "none"
-    res = train(algo, mode, faults=faults, timesteps=256, seed=1, out=tmp_path / "run", hyperparams=TINY[algo],
-                env_kwargs={"max_episode_steps": 50}, eval_cars=2, eval_freq=128, progress=False)  # fmt: skip
+    res = train(algo, mode, faults=faults, timesteps=256, seed=1, out=tmp_path / "run",
+                hyperparams=TINY[algo], env_kwargs={"max_episode_steps": 50}, eval_cars=2, eval_freq=128,
+                progress=False)  # fmt: skip
     out = res.out
     for f in ("model.zip", "meta.json", "vecnormalize.pkl", "evaluations.npz"):
         assert (out / f).is_file(), f
@@ -100,7 +101,11 @@ def test_env_kwargs_survive_json():
     kw = {"faults": sampler, "k_max": (4.0, 2.0), "observe": "state", "reward_weights": {"body_acc": 2.0}}
     back = env_kwargs_from_json(json.loads(json.dumps(env_kwargs_to_json(kw))))
     assert back["faults"].to_dict() == sampler.to_dict() and "stuck" not in back["faults"].kinds
-    assert back["k_max"] == (4.0, 2.0) and back["observe"] == "state" and back["reward_weights"] == {"body_acc": 2.0}
+    assert (
+        back["k_max"] == (4.0, 2.0)
+        and back["observe"] == "state"
+        and back["reward_weights"] == {"body_acc": 2.0}
+    )
     with pytest.raises(ValueError, match="env kwarg"):
         env_kwargs_to_json({"road": hg.Road.flat()})
 
