@@ -1,11 +1,11 @@
 //! Cost of one control period (10 ms = 10 plant steps) of one car, with and without each
 //! reference controller: the controller's share of an env step. `cargo bench --bench controller`.
 use criterion::{criterion_group, criterion_main, Criterion};
-use halfcar::car::Car;
 use halfcar::control::{ControllerConfig, ControllerKind};
-use halfcar::fault::Fault;
-use halfcar::params::Params;
-use halfcar::road::RoadSpec;
+use halfcar::model::car::Car;
+use halfcar::model::fault::Fault;
+use halfcar::model::params::Params;
+use halfcar::model::road::RoadSpec;
 use std::hint::black_box;
 
 const SUBSTEPS: usize = 10;

@@ -1,30 +1,26 @@
 //! halfcar: a nonlinear half car (body heave and pitch, two unsprung masses, cubic springs,
 //! quadratic dampers, tires) on random ISO 8608 roads, with actuator faults.
 //!
-//! The numerical core has no Python in it; the bindings live in [`python`] behind the
+//! * [`model`]: the car (parameters, plant, actuators, roads, faults, linearisation);
+//! * [`metrics`]: the RMS indicators and the ISO 2631 Wk filter;
+//! * [`control`]: the reference controllers (sliding-mode family, RBF scheduling, FTC, LQR);
+//! * [`fractional`]: Grünwald–Letnikov and Oustaloup operators;
+//! * [`sim`]: one car, one run; [`rl`]: the RL episode, the batch of cars, samplers, policies;
+//! * [`snapshot`]: the byte format of saved states; [`memory`]: bounded allocations.
+//!
+//! The numerical core has no Python in it; the bindings live in `python` behind the
 //! `python` feature.
 #![warn(missing_docs)]
 // Numeric kernels index several parallel fixed-size arrays by the same axle/node index.
 #![allow(clippy::needless_range_loop)]
 
-pub mod actuator;
-pub mod batch;
-pub mod car;
 pub mod control;
-pub mod env;
 pub mod error;
-pub mod fault;
-pub mod fault_sampler;
 pub mod fractional;
-pub mod iso2631;
-pub mod linear;
 pub mod memory;
 pub mod metrics;
-pub mod params;
-pub mod plant;
-pub mod policy;
-pub mod randomisation;
-pub mod road;
+pub mod model;
+pub mod rl;
 pub mod sim;
 pub mod snapshot;
 

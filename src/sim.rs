@@ -1,8 +1,8 @@
 //! Run one car for a fixed duration under a controller, recording metrics and optionally the
 //! full time series.
-use crate::car::{Car, StepRecord};
 use crate::metrics::{indicators, Summary};
-use crate::plant::State;
+use crate::model::car::{Car, StepRecord};
+use crate::model::plant::State;
 
 /// Time series of a run, one entry per plant step (at the end of each step).
 #[derive(Debug, Clone, Default, PartialEq)]

@@ -22,13 +22,13 @@ use crate::control::lqr::LqrParams;
 use crate::control::rbf::RbfParams;
 use crate::control::sliding::{ForceSplit, SlidingParams};
 use crate::control::{ControllerConfig, ControllerKind};
-use crate::env::{ActionMode, EnvConfig, RewardWeights};
 use crate::error::{Error, Result};
-use crate::fault::{ActuatorFault, Fault, FaultKind};
-use crate::fault_sampler::{FaultSamplerConfig, SampledKind};
-use crate::params::{DamperLaw, Params, NUMERIC_FIELDS};
-use crate::randomisation::DomainRandomisation;
-use crate::road::RoadSpec;
+use crate::model::fault::{ActuatorFault, Fault, FaultKind};
+use crate::model::params::{DamperLaw, Params, NUMERIC_FIELDS};
+use crate::model::road::RoadSpec;
+use crate::rl::env::{ActionMode, EnvConfig, RewardWeights};
+use crate::rl::fault_sampler::{FaultSamplerConfig, SampledKind};
+use crate::rl::randomisation::DomainRandomisation;
 
 /// First bytes of every snapshot.
 pub const MAGIC: [u8; 8] = *b"HALFCAR\x01";
@@ -875,7 +875,7 @@ impl Snap for EnvConfig {
     }
 }
 
-impl Snap for crate::plant::Outputs {
+impl Snap for crate::model::plant::Outputs {
     fn save(&self, w: &mut Writer) {
         w.f64(self.body_acc);
         w.f64(self.pitch_acc);
@@ -884,7 +884,7 @@ impl Snap for crate::plant::Outputs {
         self.tire_load.save(w);
     }
     fn load(r: &mut Reader<'_>) -> Result<Self> {
-        Ok(crate::plant::Outputs {
+        Ok(crate::model::plant::Outputs {
             body_acc: r.f64()?,
             pitch_acc: r.f64()?,
             deflection: r.get()?,
@@ -894,7 +894,7 @@ impl Snap for crate::plant::Outputs {
     }
 }
 
-impl Snap for crate::car::StepRecord {
+impl Snap for crate::model::car::StepRecord {
     fn save(&self, w: &mut Writer) {
         w.f64(self.t);
         self.outputs.save(w);
@@ -904,7 +904,7 @@ impl Snap for crate::car::StepRecord {
         self.effectiveness.save(w);
     }
     fn load(r: &mut Reader<'_>) -> Result<Self> {
-        Ok(crate::car::StepRecord {
+        Ok(crate::model::car::StepRecord {
             t: r.f64()?,
             outputs: r.get()?,
             command: r.get()?,

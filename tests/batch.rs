@@ -2,14 +2,14 @@
 //! next-step autoreset, untouched state on bad actions, and no panics on extreme actions.
 use std::sync::Arc;
 
-use halfcar::batch::{Batch, StepBuffers};
 use halfcar::control::{ControllerConfig, ControllerKind};
-use halfcar::env::{ActionMode, EnvCar, EnvConfig, INFO_DIM, INFO_TRAVEL};
-use halfcar::road::RoadSpec;
+use halfcar::model::road::RoadSpec;
+use halfcar::rl::batch::{Batch, StepBuffers};
+use halfcar::rl::env::{ActionMode, EnvCar, EnvConfig, INFO_DIM, INFO_TRAVEL};
 
 /// Deterministic pseudo-random actions in [-1.2, 1.2] (some beyond the clip range).
 fn action(step: usize, car: usize, axle: usize) -> f64 {
-    let h = halfcar::car::derive_seed((step * 1000 + car) as u64, axle as u64 + 7);
+    let h = halfcar::model::car::derive_seed((step * 1000 + car) as u64, axle as u64 + 7);
     (h >> 11) as f64 / (1u64 << 53) as f64 * 2.4 - 1.2
 }
 

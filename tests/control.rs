@@ -1,16 +1,16 @@
 //! The controller family's parts in isolation: skyhook reference, force split, RBF scheduler,
 //! effectiveness/bias estimator, and the Controller trait's contracts.
 use approx::assert_relative_eq;
-use halfcar::car::Car;
 use halfcar::control::ftc::{delivered_force, EffectivenessEstimator, FtcParams};
 use halfcar::control::rbf::{RbfGain, RbfParams};
 use halfcar::control::reference::SkyhookReference;
 use halfcar::control::sliding::{ForceSplit, SlidingModeLaw, SlidingParams};
 use halfcar::control::{ControllerConfig, ControllerKind};
-use halfcar::fault::{ActuatorFault, Fault, FaultKind};
-use halfcar::params::Params;
-use halfcar::plant::{HEAVE, PITCH, WHEEL_FRONT, WHEEL_REAR};
-use halfcar::road::RoadSpec;
+use halfcar::model::car::Car;
+use halfcar::model::fault::{ActuatorFault, Fault, FaultKind};
+use halfcar::model::params::Params;
+use halfcar::model::plant::{HEAVE, PITCH, WHEEL_FRONT, WHEEL_REAR};
+use halfcar::model::road::RoadSpec;
 
 fn flat_car(fault: Fault, state: [f64; 8]) -> Car {
     let mut car = Car::new(Params::default(), &RoadSpec::Flat { speed_mps: 16.7 }, fault, 1e-3, 0).unwrap();

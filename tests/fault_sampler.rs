@@ -1,14 +1,14 @@
 //! The fault sampler and the domain randomisation draw exactly the distributions their module
 //! docs state: chi-square tests for the categorical draws, Kolmogorov–Smirnov tests for the
 //! continuous ones, over 10⁴ draws each. Run with `--nocapture` to see the statistics.
-use halfcar::batch::{Batch, StepBuffers};
-use halfcar::car::{derive_seed, FAULT_STREAM};
-use halfcar::env::{EnvConfig, INFO_DIM, INFO_EPISODE_RMS, INFO_FAULT_KIND, INFO_FAULT_ONSET};
-use halfcar::fault::{ActuatorFault, Fault, FaultKind, FaultState};
-use halfcar::fault_sampler::{episode_seed, fault_rng, kind_code, FaultSamplerConfig, SampledKind};
-use halfcar::params::Params;
-use halfcar::randomisation::DomainRandomisation;
-use halfcar::road::{iso_class_roughness, RoadSpec};
+use halfcar::model::car::{derive_seed, FAULT_STREAM};
+use halfcar::model::fault::{ActuatorFault, Fault, FaultKind, FaultState};
+use halfcar::model::params::Params;
+use halfcar::model::road::{iso_class_roughness, RoadSpec};
+use halfcar::rl::batch::{Batch, StepBuffers};
+use halfcar::rl::env::{EnvConfig, INFO_DIM, INFO_EPISODE_RMS, INFO_FAULT_KIND, INFO_FAULT_ONSET};
+use halfcar::rl::fault_sampler::{episode_seed, fault_rng, kind_code, FaultSamplerConfig, SampledKind};
+use halfcar::rl::randomisation::DomainRandomisation;
 use statrs::distribution::{ChiSquared, ContinuousCDF};
 
 const N: u64 = 10_000;

@@ -1,11 +1,11 @@
 //! Actuator faults (gain, bias, stuck, dead, intermittent) and actuator dynamics (saturation,
 //! first-order lag, slew-rate limit), observed through `Car::step` records.
 use approx::assert_relative_eq;
-use halfcar::actuator::Actuator;
-use halfcar::car::{Car, StepRecord};
-use halfcar::fault::{ActuatorFault, Fault, FaultKind, FaultState};
-use halfcar::params::Params;
-use halfcar::road::RoadSpec;
+use halfcar::model::actuator::Actuator;
+use halfcar::model::car::{Car, StepRecord};
+use halfcar::model::fault::{ActuatorFault, Fault, FaultKind, FaultState};
+use halfcar::model::params::Params;
+use halfcar::model::road::RoadSpec;
 
 const DT: f64 = 1e-3;
 /// Onset between two plant steps, so that "before" and "after" are unambiguous.

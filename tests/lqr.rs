@@ -1,14 +1,14 @@
 //! The `lqr` yardstick: the Riccati solver on systems with a known solution, the residual of the
 //! half-car design, and the controller's gain, redesign and command.
 use approx::assert_relative_eq;
-use halfcar::car::Car;
 use halfcar::control::lqr::{dare_residual, design, solve_dare, Lqr, LqrParams, LQR_STATES};
 use halfcar::control::{Controller, ControllerConfig, ControllerKind};
-use halfcar::env::RewardWeights;
 use halfcar::error::Error;
-use halfcar::fault::Fault;
-use halfcar::params::Params;
-use halfcar::road::{RoadSpec, ISO_N00};
+use halfcar::model::car::Car;
+use halfcar::model::fault::Fault;
+use halfcar::model::params::Params;
+use halfcar::model::road::{RoadSpec, ISO_N00};
+use halfcar::rl::env::RewardWeights;
 use nalgebra::{DMatrix, SVector};
 
 fn scalar(v: f64) -> DMatrix<f64> {

@@ -3,11 +3,11 @@
 use std::f64::consts::PI;
 
 use approx::assert_relative_eq;
-use halfcar::car::Car;
-use halfcar::fault::Fault;
-use halfcar::iso2631::WkFilter;
-use halfcar::params::Params;
-use halfcar::road::RoadSpec;
+use halfcar::metrics::iso2631::WkFilter;
+use halfcar::model::car::Car;
+use halfcar::model::fault::Fault;
+use halfcar::model::params::Params;
+use halfcar::model::road::RoadSpec;
 use halfcar::sim::{self, RunResult};
 
 const DT: f64 = 1e-3;

@@ -4,12 +4,12 @@ use std::f64::consts::PI;
 use std::sync::Arc;
 
 use approx::assert_relative_eq;
-use halfcar::car::Car;
-use halfcar::fault::Fault;
-use halfcar::linear::{self, Mode};
-use halfcar::params::{DamperLaw, Params};
-use halfcar::plant::{self, RoadInput, State, HEAVE, PITCH, STATE_DIM, WHEEL_FRONT};
-use halfcar::road::RoadSpec;
+use halfcar::model::car::Car;
+use halfcar::model::fault::Fault;
+use halfcar::model::linear::{self, Mode};
+use halfcar::model::params::{DamperLaw, Params};
+use halfcar::model::plant::{self, RoadInput, State, HEAVE, PITCH, STATE_DIM, WHEEL_FRONT};
+use halfcar::model::road::RoadSpec;
 use halfcar::sim;
 
 const DT: f64 = 1e-3;

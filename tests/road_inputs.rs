@@ -4,7 +4,7 @@ use std::f64::consts::PI;
 use std::sync::Arc;
 
 use approx::assert_relative_eq;
-use halfcar::road::{resample, RoadSpec, RoadState, ISO_N0, ISO_N00};
+use halfcar::model::road::{resample, RoadSpec, RoadState, ISO_N0, ISO_N00};
 
 const DT: f64 = 1e-3;
 const WHEELBASE: f64 = 2.4;

@@ -2,12 +2,12 @@
 //! bit for bit like the original (faults and samplers, randomisation, preview, residual base
 //! controllers, reference policies, episode ends), a snapshot of another format version is
 //! refused, and no corruption of the bytes can panic the loader.
-use halfcar::batch::{Batch, StepBuffers};
 use halfcar::control::{ControllerConfig, ControllerKind};
-use halfcar::env::{ActionMode, EnvConfig, INFO_DIM};
-use halfcar::fault_sampler::FaultSamplerConfig;
-use halfcar::randomisation::DomainRandomisation;
-use halfcar::road::RoadSpec;
+use halfcar::model::road::RoadSpec;
+use halfcar::rl::batch::{Batch, StepBuffers};
+use halfcar::rl::env::{ActionMode, EnvConfig, INFO_DIM};
+use halfcar::rl::fault_sampler::FaultSamplerConfig;
+use halfcar::rl::randomisation::DomainRandomisation;
 use halfcar::snapshot::{Reader, Writer, FORMAT_VERSION};
 use proptest::prelude::*;
 
@@ -87,7 +87,7 @@ fn load(bytes: &[u8]) -> halfcar::Result<Batch> {
 fn actions(seed: u64, k: usize, n: usize) -> Vec<f64> {
     (0..2 * n)
         .map(|j| {
-            let h = halfcar::car::derive_seed(seed ^ (k as u64) << 20, j as u64);
+            let h = halfcar::model::car::derive_seed(seed ^ (k as u64) << 20, j as u64);
             (h >> 11) as f64 / (1u64 << 53) as f64 * 2.6 - 1.3
         })
         .collect()
@@ -144,7 +144,7 @@ proptest! {
             let mut w = Writer::new();
             p.save(&mut w);
             let b = w.into_bytes();
-            halfcar::policy::ReferencePolicy::load(batch.cars()[0].config().control_period(), &mut Reader::new(&b)).unwrap()
+            halfcar::rl::policy::ReferencePolicy::load(batch.cars()[0].config().control_period(), &mut Reader::new(&b)).unwrap()
         });
         let d = batch.obs_dim();
         let mut out_twin = Out::new(n, d);

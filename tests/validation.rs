@@ -2,12 +2,12 @@
 //! rejected with an error naming the offending field, never a panic or a silent NaN.
 use std::sync::Arc;
 
-use halfcar::car::Car;
 use halfcar::error::Error;
-use halfcar::fault::{ActuatorFault, Fault, FaultKind};
-use halfcar::params::{Params, NUMERIC_FIELDS};
-use halfcar::plant::STATE_DIM;
-use halfcar::road::{iso_class_roughness, RoadSpec};
+use halfcar::model::car::Car;
+use halfcar::model::fault::{ActuatorFault, Fault, FaultKind};
+use halfcar::model::params::{Params, NUMERIC_FIELDS};
+use halfcar::model::plant::STATE_DIM;
+use halfcar::model::road::{iso_class_roughness, RoadSpec};
 use proptest::prelude::*;
 
 const DT: f64 = 1e-3;

@@ -5,8 +5,8 @@ use super::ftc::{EffectivenessEstimator, FtcParams};
 use super::lqr::{Lqr, LqrParams};
 use super::rbf::{RbfGain, RbfParams};
 use super::sliding::{SlidingModeLaw, SlidingParams};
-use crate::car::Car;
 use crate::error::{Error, Result};
+use crate::model::car::Car;
 use crate::snapshot::{Reader, Writer};
 
 /// A controller that turns the car's (privileged) state into two commanded forces each control

@@ -6,9 +6,9 @@
 //! suspension's deflection sensors: `u_delivered = G⁻¹ M_s [z̈s, φ̈] − F_passive`. Each actuator's
 //! `u_delivered = δ u + β` is fitted by recursive least squares with exponential forgetting on the
 //! (saturated) commands that produced it; the next command is `(u_desired − β̂)/δ̂`.
-use crate::car::Car;
 use crate::error::{in_range, positive, Result};
-use crate::plant;
+use crate::model::car::Car;
+use crate::model::plant;
 use crate::snapshot::{Reader, Snap, Writer};
 
 /// Tuning of an [`EffectivenessEstimator`].

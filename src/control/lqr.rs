@@ -4,7 +4,7 @@
 //! measures.
 //!
 //! Design (docs/controller.md, "LQR yardstick"):
-//! 1. The linear model `ẋ = A x + B u + E [zg; żg]` ([`crate::linear::linearize`]) augmented with
+//! 1. The linear model `ẋ = A x + B u + E [zg; żg]` ([`crate::model::linear::linearize`]) augmented with
 //!    the road heights `zg = [zg1, zg2]`, each the ISO 8608 road's first-order model without its
 //!    white noise, `żg = −ω0 zg`, `ω0 = 2π n00 v`: `z = [x; zg]` (10 states), the road rate
 //!    entering the plant as `E[:, 2..4] (−ω0 zg)` (certainty equivalence).
@@ -24,11 +24,11 @@
 use nalgebra::{DMatrix, SMatrix, SVector};
 
 use super::family::Controller;
-use crate::car::Car;
-use crate::env::RewardWeights;
 use crate::error::{non_negative, positive, Error, Result};
-use crate::params::Params;
-use crate::plant::STATE_DIM;
+use crate::model::car::Car;
+use crate::model::params::Params;
+use crate::model::plant::STATE_DIM;
+use crate::rl::env::RewardWeights;
 
 /// Number of states of the design model: the 8 plant states and the 2 road heights.
 pub const LQR_STATES: usize = STATE_DIM + 2;
@@ -94,7 +94,7 @@ impl LqrParams {
 
     /// Pole `ω0 = 2π n00 v` (1/s) of the road model at speed `speed_mps`.
     pub fn omega0(&self) -> f64 {
-        2.0 * std::f64::consts::PI * crate::road::ISO_N00 * self.speed_mps
+        2.0 * std::f64::consts::PI * crate::model::road::ISO_N00 * self.speed_mps
     }
 }
 
@@ -126,7 +126,7 @@ pub struct LqrDesign {
 /// The continuous design model: `ż = Az z + Bz u` and the cost rate `[z; u]ᵀ Qc [z; u]`.
 fn continuous(p: &Params, w: &LqrParams) -> (DMatrix<f64>, DMatrix<f64>, DMatrix<f64>) {
     const N: usize = LQR_STATES;
-    let lin = crate::linear::linearize(p);
+    let lin = crate::model::linear::linearize(p);
     let omega0 = w.omega0();
     let mut az = DMatrix::<f64>::zeros(N, N);
     let mut bz = DMatrix::<f64>::zeros(N, 2);
@@ -149,24 +149,24 @@ fn continuous(p: &Params, w: &LqrParams) -> (DMatrix<f64>, DMatrix<f64>, DMatrix
     let ct = [p.ct_front, p.ct_rear];
     let mut cd = DMatrix::<f64>::zeros(8, N + 2);
     for j in 0..N {
-        cd[(0, j)] = az[(crate::plant::HEAVE_RATE, j)]; // z̈s
-        cd[(1, j)] = az[(crate::plant::PITCH_RATE, j)]; // φ̈
+        cd[(0, j)] = az[(crate::model::plant::HEAVE_RATE, j)]; // z̈s
+        cd[(1, j)] = az[(crate::model::plant::PITCH_RATE, j)]; // φ̈
     }
     for j in 0..2 {
-        cd[(0, N + j)] = bz[(crate::plant::HEAVE_RATE, j)];
-        cd[(1, N + j)] = bz[(crate::plant::PITCH_RATE, j)];
+        cd[(0, N + j)] = bz[(crate::model::plant::HEAVE_RATE, j)];
+        cd[(1, N + j)] = bz[(crate::model::plant::PITCH_RATE, j)];
     }
     // Deflection dᵢ = zsᵢ − zuᵢ, zs1 = zs − aφ, zs2 = zs + bφ (plant::deflection).
     let arm = [-p.a, p.b];
     for i in 0..2 {
-        cd[(2 + i, crate::plant::HEAVE)] = 1.0 / tl;
-        cd[(2 + i, crate::plant::PITCH)] = arm[i] / tl;
-        cd[(2 + i, crate::plant::WHEEL_FRONT + i)] = -1.0 / tl;
+        cd[(2 + i, crate::model::plant::HEAVE)] = 1.0 / tl;
+        cd[(2 + i, crate::model::plant::PITCH)] = arm[i] / tl;
+        cd[(2 + i, crate::model::plant::WHEEL_FRONT + i)] = -1.0 / tl;
     }
     // Dynamic tire load kt (zg − zu) + ct (żg − żu), żg = −ω0 zg (plant::tire_load).
     for i in 0..2 {
-        cd[(4 + i, crate::plant::WHEEL_FRONT + i)] = -kt[i] / load[i];
-        cd[(4 + i, crate::plant::WHEEL_FRONT_RATE + i)] = -ct[i] / load[i];
+        cd[(4 + i, crate::model::plant::WHEEL_FRONT + i)] = -kt[i] / load[i];
+        cd[(4 + i, crate::model::plant::WHEEL_FRONT_RATE + i)] = -ct[i] / load[i];
         cd[(4 + i, STATE_DIM + i)] = (kt[i] - ct[i] * omega0) / load[i];
     }
     // Effort uᵢ / force_limit.

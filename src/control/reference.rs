@@ -9,8 +9,8 @@
 //! with `w` the wheels' heave `(b zu1 + a zu2)/(a+b)` (m) or pitch `(zu2 − zu1)/(a+b)` (rad).
 //! At low frequency `r` follows the road (so the travel stays bounded), above `ω` it is as calm
 //! as a body hung from the sky.
-use crate::car::Car;
-use crate::plant::{WHEEL_FRONT, WHEEL_REAR};
+use crate::model::car::Car;
+use crate::model::plant::{WHEEL_FRONT, WHEEL_REAR};
 
 /// Skyhook reference for `[heave, pitch]`.
 #[derive(Debug, Clone, PartialEq)]

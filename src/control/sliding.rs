@@ -11,10 +11,10 @@
 //!
 //! `D^α` and `I^α` are Grünwald–Letnikov operators with short memory, run at the control period.
 use super::reference::SkyhookReference;
-use crate::car::Car;
 use crate::error::{in_range, non_negative, positive, Error, Result};
 use crate::fractional::{GlConfig, GrunwaldLetnikov};
-use crate::plant::{self, HEAVE, HEAVE_RATE, PITCH, PITCH_RATE};
+use crate::model::car::Car;
+use crate::model::plant::{self, HEAVE, HEAVE_RATE, PITCH, PITCH_RATE};
 use crate::snapshot::{Reader, Snap, Writer};
 
 /// How the heave (and pitch) demand is split over the two actuators.

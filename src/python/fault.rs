@@ -3,7 +3,7 @@ use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
 use super::to_py;
-use crate::fault::{ActuatorFault, Fault as CoreFault, FaultKind};
+use crate::model::fault::{ActuatorFault, Fault as CoreFault, FaultKind};
 
 /// Actuator faults of both actuators (front, rear), each with an onset time (s).
 /// Build with `Fault.gain`, `Fault.bias`, `Fault.stuck`, `Fault.dead`, `Fault.intermittent`,

@@ -5,7 +5,7 @@ use pyo3::types::{PyDict, PyString};
 
 use super::fault::Fault;
 use super::to_py;
-use crate::fault_sampler::{episode_seed, fault_rng, FaultSamplerConfig, SampledKind, KIND_NAMES};
+use crate::rl::fault_sampler::{episode_seed, fault_rng, FaultSamplerConfig, SampledKind, KIND_NAMES};
 
 /// Draws per car and episode which actuators fail, the kind (`gain`, `bias`, `stuck`, `dead`,
 /// `intermittent`, `drift`), its magnitude and its onset (s). `severity ∈ [0, 1]` scales the

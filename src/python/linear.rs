@@ -20,7 +20,7 @@ pub(crate) fn linearize<'py>(
     py: Python<'py>,
     params: Option<&Bound<'py, PyDict>>,
 ) -> PyResult<Bound<'py, PyDict>> {
-    let model = crate::linear::linearize(&params_from(params)?);
+    let model = crate::model::linear::linearize(&params_from(params)?);
     let out = PyDict::new(py);
     out.set_item("A", to_array(py, &model.a))?;
     out.set_item("B", to_array(py, &model.b))?;
@@ -35,7 +35,7 @@ pub(crate) fn modes<'py>(
     py: Python<'py>,
     params: Option<&Bound<'py, PyDict>>,
 ) -> PyResult<Vec<Bound<'py, PyDict>>> {
-    crate::linear::modes(&params_from(params)?)
+    crate::model::linear::modes(&params_from(params)?)
         .into_iter()
         .map(|m| {
             let d = PyDict::new(py);
@@ -53,5 +53,5 @@ pub(crate) fn modes<'py>(
 #[pyo3(signature = (freq_hz, dt=1e-3))]
 pub(crate) fn wk_gain(freq_hz: f64, dt: f64) -> PyResult<f64> {
     crate::error::positive("dt", dt).map_err(super::to_py)?;
-    Ok(crate::iso2631::WkFilter::new(dt).gain(freq_hz))
+    Ok(crate::metrics::iso2631::WkFilter::new(dt).gain(freq_hz))
 }

@@ -4,7 +4,7 @@ use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
 use super::to_py;
-use crate::params::{DamperLaw, Params, NUMERIC_FIELDS};
+use crate::model::params::{DamperLaw, Params, NUMERIC_FIELDS};
 
 /// Defaults overridden by the entries of `overrides` (a dict of field name to value, or None).
 /// Unknown names and out-of-range values raise `ValueError` naming the field.

@@ -7,9 +7,9 @@ use super::params::params_from;
 use super::road::Road;
 use super::simulate::AnyRoad;
 use super::to_py;
-use crate::env::EnvConfig;
-use crate::params::NUMERIC_FIELDS;
-use crate::randomisation::DomainRandomisation as Core;
+use crate::model::params::NUMERIC_FIELDS;
+use crate::rl::env::EnvConfig;
+use crate::rl::randomisation::DomainRandomisation as Core;
 
 /// Per car and episode: an ISO 8608 road of a class drawn uniformly from `road_classes` at a
 /// speed uniform on `speed_mps` (m/s) (`road_classes=None` keeps the env's road), masses,

@@ -6,7 +6,7 @@ use pyo3::prelude::*;
 
 use super::to_py;
 use crate::error::{positive, Error};
-use crate::road::{iso_class_roughness, RoadSpec, RoadState};
+use crate::model::road::{iso_class_roughness, RoadSpec, RoadState};
 
 const DEFAULT_SPEED: f64 = 60.0 / 3.6;
 
@@ -38,7 +38,7 @@ impl Road {
     /// noise with reference frequency `n0` and cut-off `n00` (cycles/m). `two_sided=True` reads
     /// Gd as a two-sided PSD level (√2 rougher), as much of the literature does.
     #[staticmethod]
-    #[pyo3(signature = (road_class="B", speed_mps=DEFAULT_SPEED, *, n0=crate::road::ISO_N0, n00=crate::road::ISO_N00, two_sided=false))]
+    #[pyo3(signature = (road_class="B", speed_mps=DEFAULT_SPEED, *, n0=crate::model::road::ISO_N0, n00=crate::model::road::ISO_N00, two_sided=false))]
     fn iso8608(road_class: &str, speed_mps: f64, n0: f64, n00: f64, two_sided: bool) -> PyResult<Road> {
         let roughness = iso_class_roughness(road_class).map_err(to_py)?;
         checked(RoadSpec::Iso8608 { roughness, speed_mps, n0, n00, two_sided })
@@ -171,9 +171,13 @@ fn sample_road<'py>(
     .map_err(to_py)?;
     let mut front = crate::memory::try_with_capacity::<f64>("duration", n).map_err(to_py)?;
     let mut rear = crate::memory::try_with_capacity::<f64>("duration", n).map_err(to_py)?;
-    let mut road =
-        RoadState::new(spec, wheelbase, dt, crate::car::derive_seed(seed, crate::car::ROAD_STREAM))
-            .map_err(to_py)?;
+    let mut road = RoadState::new(
+        spec,
+        wheelbase,
+        dt,
+        crate::model::car::derive_seed(seed, crate::model::car::ROAD_STREAM),
+    )
+    .map_err(to_py)?;
     let (front, rear) = py.detach(move || {
         let [f, r] = road.heights();
         front.push(f);

@@ -9,12 +9,12 @@ use super::fault::Fault;
 use super::params::params_from;
 use super::road::{Road, RoadProfile};
 use super::to_py;
-use crate::car::Car;
 use crate::error::{positive, Error};
 use crate::memory::{check_budget, try_with_capacity};
 use crate::metrics::INDICATORS;
-use crate::plant::{State, STATE_DIM};
-use crate::road::RoadSpec;
+use crate::model::car::Car;
+use crate::model::plant::{State, STATE_DIM};
+use crate::model::road::RoadSpec;
 use crate::sim::{run_into, step_count, RunResult, Series};
 
 /// Names of the state entries, in order.

@@ -14,13 +14,13 @@ use super::params::params_from;
 use super::randomisation::DomainRandomisation;
 use super::simulate::{control_steps, AnyRoad};
 use super::to_py;
-use crate::batch::{Batch, StepBuffers};
 use crate::control::{ControllerConfig, ControllerKind};
-use crate::env::{self, ActionMode, EnvConfig, RewardWeights, INFO_DIM};
 use crate::error::{positive, Error};
 use crate::memory::try_filled;
 use crate::metrics::INDICATORS;
-use crate::policy::ReferencePolicy;
+use crate::rl::batch::{Batch, StepBuffers};
+use crate::rl::env::{self, ActionMode, EnvConfig, RewardWeights, INFO_DIM};
+use crate::rl::policy::ReferencePolicy;
 use crate::snapshot::{Reader, Writer};
 
 /// The flat info layout: `(key, start, stop)` column ranges of the info array.

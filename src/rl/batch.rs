@@ -8,14 +8,14 @@ use std::sync::Arc;
 use rayon::prelude::*;
 
 use crate::control::ControllerConfig;
-use crate::env::{EnvCar, EnvConfig, StepResult, INFO_DIM};
 use crate::error::{Error, Result};
-use crate::fault::Fault;
-use crate::fault_sampler::FaultSamplerConfig;
 use crate::memory::{check_budget, try_with_capacity};
-use crate::policy::{self, ReferencePolicy};
-use crate::randomisation::DomainRandomisation;
-use crate::road::RoadSpec;
+use crate::model::fault::Fault;
+use crate::model::road::RoadSpec;
+use crate::rl::env::{EnvCar, EnvConfig, StepResult, INFO_DIM};
+use crate::rl::fault_sampler::FaultSamplerConfig;
+use crate::rl::policy::{self, ReferencePolicy};
+use crate::rl::randomisation::DomainRandomisation;
 use crate::snapshot::{Reader, Snap, Writer};
 
 /// Rough heap bytes of one car like `car` with its output rows (for the memory check of a
@@ -343,7 +343,7 @@ impl Batch {
 
     /// The actions (N×2, row-major, written into `out`) that `policy`'s controllers choose for
     /// the coming control period, one controller per car against its own car (see
-    /// [`crate::policy`]). Call once per step, before [`Batch::step`]; controllers are reset
+    /// [`crate::rl::policy`]). Call once per step, before [`Batch::step`]; controllers are reset
     /// when their car starts a new episode. Deterministic whatever the thread count.
     pub fn reference_actions(&self, policy: &mut ReferencePolicy, out: &mut [f32]) -> Result<()> {
         let n = self.cars.len();

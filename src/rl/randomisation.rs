@@ -14,11 +14,11 @@
 use rand::{Rng, RngExt, SeedableRng};
 use rand_pcg::Pcg64;
 
-use crate::car::{derive_seed, RANDOMISATION_STREAM};
 use crate::error::{Error, Result};
-use crate::fault_sampler::{check_range, episode_seed};
-use crate::params::Params;
-use crate::road::{iso_class_roughness, RoadSpec, ISO_N0, ISO_N00};
+use crate::model::car::{derive_seed, RANDOMISATION_STREAM};
+use crate::model::params::Params;
+use crate::model::road::{iso_class_roughness, RoadSpec, ISO_N0, ISO_N00};
+use crate::rl::fault_sampler::{check_range, episode_seed};
 
 /// Parameters scaled by the `mass` fraction.
 pub const MASS_FIELDS: [&str; 3] = ["body_mass", "unsprung_mass_front", "unsprung_mass_rear"];

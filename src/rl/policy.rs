@@ -1,5 +1,5 @@
 //! Reference controllers of the family ([`crate::control`]) driving the cars of a
-//! [`crate::batch::Batch`] the way a learned agent does: one controller per car, reading the
+//! [`crate::rl::batch::Batch`] the way a learned agent does: one controller per car, reading the
 //! car's privileged state, answering with the env action for the coming control period.
 //!
 //! * Force mode: `a = u / force_limit` (the car's own limit), clipped to [-1, 1] (the env's saturation), `u` the
@@ -7,7 +7,7 @@
 //!   own reward: its cost weights are the env's reward weights, whatever `config.lqr` says.
 //! * Gain mode: `a = 2 K / k_max − 1`, clipped to [-1, 1], `K` the switching gains the controller
 //!   used for its command; the env's own sliding law then turns them into forces. The controller's
-//!   law must be the env's ([`crate::env::EnvConfig::gain_law`]), so only `smc` (if the env law
+//!   law must be the env's ([`crate::rl::env::EnvConfig::gain_law`]), so only `smc` (if the env law
 //!   has α = 0), `fosmc` (constant gains) and `rbf_fosmc` (the RBF gain scheduler) qualify.
 //!
 //! A controller is reset whenever its car starts a new episode (explicit reset or autoreset,
@@ -15,8 +15,8 @@
 //! action without advancing the controller; a car whose episode ended (the next step resets it
 //! and ignores its action) gets zeros.
 use crate::control::{Controller, ControllerConfig, ControllerKind, CONTROLLER_NAMES};
-use crate::env::{ActionMode, EnvCar, EnvConfig};
 use crate::error::{Error, Result};
+use crate::rl::env::{ActionMode, EnvCar, EnvConfig};
 use crate::snapshot::{Reader, Snap, Writer};
 
 /// Where one car's controller is in its car's episode.

@@ -1,8 +1,11 @@
 //! Running RMS of the paper's six indicators (eq. 44), ISO 2631-1 Wk-weighted body acceleration,
 //! travel-limit hits, tire lift-off and peak force.
+
+pub mod iso2631;
+
 use crate::error::Result;
-use crate::iso2631::WkFilter;
-use crate::plant::Outputs;
+use crate::metrics::iso2631::WkFilter;
+use crate::model::plant::Outputs;
 use crate::snapshot::{Reader, Snap, Writer};
 
 /// Names of the six indicators, in the order of [`indicators`].

@@ -2,9 +2,9 @@
 //! eq. 3, paper-notes P5), and its natural frequencies and damping ratios.
 use nalgebra::{Matrix2, SMatrix, SymmetricEigen};
 
-use crate::params::Params;
+use crate::model::params::Params;
 
-/// `ẋ = A x + B u + E w` with `x` the [`crate::plant::State`], `u = [u1, u2]` (N) and
+/// `ẋ = A x + B u + E w` with `x` the [`crate::model::plant::State`], `u = [u1, u2]` (N) and
 /// `w = [zg1, zg2, żg1, żg2]` (m, m/s).
 #[derive(Debug, Clone, PartialEq)]
 pub struct LinearModel {

@@ -25,10 +25,10 @@
 use rand::{Rng, RngExt, SeedableRng};
 use rand_pcg::Pcg64;
 
-use crate::car::{derive_seed, FAULT_STREAM};
-use crate::env::RESET_STREAM;
 use crate::error::{in_range, Error, Result};
-use crate::fault::{ActuatorFault, Fault, FaultKind};
+use crate::model::car::{derive_seed, FAULT_STREAM};
+use crate::model::fault::{ActuatorFault, Fault, FaultKind};
+use crate::rl::env::RESET_STREAM;
 
 /// The fault kinds a sampler can draw.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
@@ -90,7 +90,7 @@ pub fn kind_code(kind: &FaultKind) -> u8 {
 }
 
 /// The seed of episode `episode` of a car seeded `seed` (episode 0 is the seeded reset; the
-/// following unseeded resets are numbered 1, 2, ...), as [`crate::env::EnvCar::reset`] derives it.
+/// following unseeded resets are numbered 1, 2, ...), as [`crate::rl::env::EnvCar::reset`] derives it.
 pub fn episode_seed(seed: u64, episode: u64) -> u64 {
     if episode == 0 {
         seed

@@ -1,6 +1,6 @@
 //! One car's reinforcement-learning episode: action → command, control period of plant
 //! substeps, observation, reward, termination and truncation. No Python in here; the batch of
-//! many cars is [`crate::batch`], the Gymnasium front is `halfcar_gym.envs`.
+//! many cars is [`crate::rl::batch`], the Gymnasium front is `halfcar_gym.envs`.
 //!
 //! # Action (2 values in [-1, 1], clipped)
 //! - force mode: commanded forces `a · force_limit` (N), front and rear;
@@ -58,17 +58,17 @@ use std::sync::Arc;
 use rand::SeedableRng;
 use rand_pcg::Pcg64;
 
-use crate::car::{derive_seed, Car, RANDOMISATION_STREAM, ROAD_STREAM};
 use crate::control::sliding::{SlidingModeLaw, SlidingParams};
 use crate::control::{Controller, ControllerConfig, ControllerKind};
 use crate::error::{in_range, non_negative, positive, Error, Result};
-use crate::fault::Fault;
-use crate::fault_sampler::{fault_rng, kind_code, FaultSamplerConfig};
 use crate::metrics::indicators;
-use crate::params::Params;
-use crate::plant::{self, STATE_DIM, WHEEL_FRONT, WHEEL_REAR};
-use crate::randomisation::DomainRandomisation;
-use crate::road::{RoadSpec, RoadState};
+use crate::model::car::{derive_seed, Car, RANDOMISATION_STREAM, ROAD_STREAM};
+use crate::model::fault::Fault;
+use crate::model::params::Params;
+use crate::model::plant::{self, STATE_DIM, WHEEL_FRONT, WHEEL_REAR};
+use crate::model::road::{RoadSpec, RoadState};
+use crate::rl::fault_sampler::{fault_rng, kind_code, FaultSamplerConfig};
+use crate::rl::randomisation::DomainRandomisation;
 use crate::snapshot::{corrupt, Reader, Snap, Writer};
 
 /// Observations are clipped to `±OBS_CLIP` after scaling.
@@ -90,7 +90,7 @@ pub const INFO_DIM: usize = 35;
 pub const INFO_INDICATORS: usize = 0;
 /// Info offset of the actuator effectiveness `[front, rear]`.
 pub const INFO_EFFECTIVENESS: usize = 6;
-/// Info offset of the full plant state (8 values, [`crate::plant::State`] order).
+/// Info offset of the full plant state (8 values, [`crate::model::plant::State`] order).
 pub const INFO_STATE: usize = 8;
 /// Info offset of the delivered forces `[front, rear]`, N.
 pub const INFO_FORCE: usize = 16;
@@ -102,7 +102,7 @@ pub const INFO_TIME: usize = 20;
 pub const INFO_DIVERGED: usize = 21;
 /// Info offset of the travel-limit flag (0 or 1).
 pub const INFO_TRAVEL: usize = 22;
-/// Info offset of the fault kind codes `[front, rear]` ([`crate::fault_sampler::kind_code`]).
+/// Info offset of the fault kind codes `[front, rear]` ([`crate::rl::fault_sampler::kind_code`]).
 pub const INFO_FAULT_KIND: usize = 23;
 /// Info offset of the fault onset times `[front, rear]`, s (0 when healthy).
 pub const INFO_FAULT_ONSET: usize = 25;
@@ -237,8 +237,8 @@ impl Default for EnvConfig {
             road: RoadSpec::Iso8608 {
                 roughness: 64e-6,
                 speed_mps: 60.0 / 3.6,
-                n0: crate::road::ISO_N0,
-                n00: crate::road::ISO_N00,
+                n0: crate::model::road::ISO_N0,
+                n00: crate::model::road::ISO_N00,
                 two_sided: false,
             },
             fault: Fault::default(),
@@ -939,7 +939,7 @@ impl EnvCar {
             out[INFO_FAULT_KIND + i] = f64::from(kind_code(&a.kind));
             out[INFO_FAULT_ONSET + i] = a.onset_s;
             out[INFO_FAULT_ACTIVE + i] =
-                f64::from(u8::from(a.kind != crate::fault::FaultKind::None && t >= a.onset_s));
+                f64::from(u8::from(a.kind != crate::model::fault::FaultKind::None && t >= a.onset_s));
         }
         out[INFO_EPISODE_RMS..INFO_EPISODE_RMS + 6].copy_from_slice(&self.car.metrics().episode_rms());
     }

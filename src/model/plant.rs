@@ -6,7 +6,7 @@
 //! body at corner i is `−(ks dᵢ + ksn dᵢ³) − (cs ḋᵢ + csn q(ḋᵢ)) + uᵢ` with `dᵢ = zsᵢ − zuᵢ`
 //! (restoring, paper-notes P1); the wheel feels its reaction plus the tire force
 //! `−kt (zuᵢ − zgᵢ) − ct (żuᵢ − żgᵢ)`.
-use crate::params::{DamperLaw, Params};
+use crate::model::params::{DamperLaw, Params};
 
 /// Number of states.
 pub const STATE_DIM: usize = 8;

@@ -1,5 +1,5 @@
 //! The actuator between command and force: saturation, optional first-order lag and slew limit.
-use crate::params::Params;
+use crate::model::params::Params;
 
 /// Force (N) each healthy actuator currently delivers.
 #[derive(Debug, Clone, Copy, Default, PartialEq)]

@@ -1,11 +1,11 @@
 //! One simulated car: plant, road, actuator and faults stepped together at the plant step.
-use crate::actuator::Actuator;
 use crate::error::{positive, Result};
-use crate::fault::{Fault, FaultState};
 use crate::metrics::Metrics;
-use crate::params::Params;
-use crate::plant::{self, Outputs, RoadInput, State, STATE_DIM};
-use crate::road::{RoadSpec, RoadState};
+use crate::model::actuator::Actuator;
+use crate::model::fault::{Fault, FaultState};
+use crate::model::params::Params;
+use crate::model::plant::{self, Outputs, RoadInput, State, STATE_DIM};
+use crate::model::road::{RoadSpec, RoadState};
 use crate::snapshot::{corrupt, Reader, Snap, Writer};
 
 /// Independent random stream `stream` derived from the user's `seed` (SplitMix64 finaliser), so
