@@ -1,6 +1,8 @@
 """The reference controllers on ISO 8608 class B at 60 km/h, healthy and under δ = 0.5 (docs/results.md).
 
-Mean ± 95 % confidence half-width over seeds of the six RMS indicators.
+A thin call to :func:`halfcar_gym.evaluate.evaluate`: per case, mean ± 95 % CI (Student t) over
+seeds of the six RMS indicators, Wk-weighted body acceleration and peak force, and the paired
+improvement against passive on the same roads (positive = smaller than passive).
 Usage: .venv/bin/python scripts/controller_figures.py [--seeds 10] [--duration 10] [--control-period 0.001]
        [--controller-params '{"damper_cancel": 1}']
 """
@@ -8,51 +10,35 @@ Usage: .venv/bin/python scripts/controller_figures.py [--seeds 10] [--duration 1
 import argparse
 import json
 
-import numpy as np
-
 import halfcar_gym as hg
+from halfcar_gym.evaluate import evaluate
+from halfcar_gym.scenarios import Scenario
 
-CASES = [
-    ("healthy", None, ["passive", "smc", "fosmc", "rbf_fosmc", "rbf_fosmc_ftc"]),
-    ("δ = 0.5", "gain", ["smc", "fosmc", "rbf_fosmc", "rbf_fosmc_ftc"]),
-]
+NAMES = ["passive", "smc", "fosmc", "rbf_fosmc", "rbf_fosmc_ftc"]
+CASES = {"healthy": hg.Fault.none(), "δ = 0.5": hg.Fault.gain(0.5, 0.5)}
+METRICS = [*hg.INDICATORS, "body_acc_wk", "peak_force"]
 
 
 def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__)
+    fmt = argparse.RawDescriptionHelpFormatter
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=fmt)
     parser.add_argument("--seeds", type=int, default=10)
     parser.add_argument("--duration", type=float, default=10.0)
     parser.add_argument("--control-period", type=float, default=1e-3)
     parser.add_argument("--controller-params", type=json.loads, default=None,
                         help="JSON overrides for every named controller")  # fmt: skip
     args = parser.parse_args()
-    print(f"class B, 60 km/h, {args.duration:g} s, control every {args.control_period * 1e3:g} ms, "
-          f"{args.seeds} seeds: mean ± 95 % CI half-width")  # fmt: skip
-    print(
-        "| case | controller | "
-        + " | ".join(hg.INDICATORS)
-        + " | body_acc vs passive, paired | peak force (N) |"
-    )
-    print("|---|---|" + "---|" * (len(hg.INDICATORS) + 2))
-    passive = [hg.simulate("passive", duration=args.duration, seed=s, record=False).metrics["body_acc"]
-               for s in range(args.seeds)]  # fmt: skip
-    for case, fault_kind, names in CASES:
-        fault = hg.Fault.gain(0.5, 0.5) if fault_kind else None
-        for name in names:
-            runs = [hg.simulate(name, duration=args.duration, seed=s, fault=fault,
-                                control_period=args.control_period, record=False,
-                                controller_params=None if name == "passive" else args.controller_params)
-                    for s in range(args.seeds)]  # fmt: skip
-            cells = []
-            for key in hg.INDICATORS:
-                v = np.array([r.metrics[key] for r in runs])
-                half = 1.96 * v.std(ddof=1) / np.sqrt(len(v)) if len(v) > 1 else 0.0
-                cells.append(f"{v.mean():.4g} ± {half:.2g}")
-            change = 100 * (np.array([r.metrics["body_acc"] for r in runs]) / passive - 1)
-            half = 1.96 * change.std(ddof=1) / np.sqrt(len(change)) if len(change) > 1 else 0.0
-            cells.append(f"{change.mean():+.1f} % ± {half:.1f}")
-            peak = max(r.extra["peak_force_front"] for r in runs)
-            print(f"| {case} | {name} | " + " | ".join(cells) + f" | {peak:.0f} |")
+    extra = args.controller_params or {}
+    policies = {n: n if n == "passive" or not extra else {"controller": n, **extra} for n in NAMES}
+    road = hg.Road.iso8608("B", 60 / 3.6)
+    for case, fault in CASES.items():
+        sc = Scenario(case, "controller-figures", 1, road, fault, duration=args.duration,
+                      seeds=tuple(range(args.seeds)))  # fmt: skip
+        table = evaluate(policies, [sc], baseline="passive", control_period=args.control_period)
+        period = f"{args.control_period * 1e3:g} ms"
+        print(f"\n{case}, class B, 60 km/h, {args.duration:g} s, control every {period}, {args.seeds} seeds: "
+              "mean ± 95 % CI (paired improvement % vs passive ± CI)\n")  # fmt: skip
+        print(table.to_markdown(metrics=METRICS))
 
 
 if __name__ == "__main__":
