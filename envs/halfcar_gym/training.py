@@ -103,12 +103,12 @@ def _schedule(value: Any) -> Any:
 
 
 def _algo_kwargs(hp: Mapping[str, Any]) -> dict[str, Any]:
-    import torch  # noqa: F401  (policy_kwargs strings may name nn.*)
-    from torch import nn
+    from torch import nn  # policy_kwargs strings may name nn.* (RL Zoo's syntax)
 
     kw = {k: v for k, v in hp.items() if k not in _ZOO_KEYS}
     if isinstance(kw.get("policy_kwargs"), str):
-        kw["policy_kwargs"] = eval(kw["policy_kwargs"], {"nn": nn, "dict": dict})  # RL Zoo's syntax
+        # A trusted config file's Python expression, evaluated as RL Zoo does.
+        kw["policy_kwargs"] = eval(kw["policy_kwargs"], {"nn": nn, "dict": dict})
     for key in ("learning_rate", "clip_range"):
         if key in kw:
             kw[key] = _schedule(kw[key])
@@ -249,7 +249,7 @@ def make_sb3_env(env_id: str, n_envs: int, env_kwargs: Mapping[str, Any], seed: 
 
 
 def train(
-    algo: str = "sac",
+    algo: str = "ppo",
     action_mode: str = "force",
     *,
     faults: str = "none",

@@ -139,3 +139,27 @@ def test_shipped_agent_loads_predicts_and_records_its_training(name):
 def test_at_least_one_agent_ships_per_action_mode():
     modes = {agents.load(n).action_mode for n in agents.list()}
     assert modes == {"force", "gain"}
+
+
+def test_evaluation_cars_drive_the_same_roads_at_every_evaluation():
+    from halfcar_gym.training import _fixed_seed_env_class, make_sb3_env
+
+    env = _fixed_seed_env_class()(make_sb3_env(BENCHMARK_ENV_ID, 3, {"max_episode_steps": 20}, 7), 7)
+    zero = np.zeros((3, 2), dtype=np.float32)
+
+    def episode():
+        obs = [env.reset()]
+        for _ in range(25):  # past the episode end: the autoreset draws must repeat too
+            obs.append(env.step(zero)[0])
+        return np.array(obs)
+
+    first, second = episode(), episode()
+    np.testing.assert_array_equal(first, second)
+    # Without the wrapper a second reset is unseeded and moves on to new roads.
+    plain = make_sb3_env(BENCHMARK_ENV_ID, 3, {"max_episode_steps": 20}, 7)
+    runs = []
+    for _ in range(2):
+        plain.reset()
+        runs.append([plain.step(zero)[0] for _ in range(5)][-1])
+    np.testing.assert_array_equal(runs[0], first[5])
+    assert not np.array_equal(runs[0], runs[1])
