@@ -164,14 +164,15 @@ class SkyhookPolicy:
 
     Default ``c_sky`` (N·s/m): the smallest mean episode cost (mean −reward per control period,
     the benchmark env's reward ``BENCHMARK_KWARGS["reward_weights"]``) of a grid on the benchmark
-    env (``halfcar_gym._registration.BENCHMARK_ENV_ID``: control every 2 ms, 5 s, ISO 8608 class B
-    at 60 km/h, healthy) over seeds 900..903 (disjoint from the benchmark's suite seeds);
-    ``c_sky = 0`` is the passive car. The cost is flat from 2000 to 3000::
+    env (``halfcar_gym._registration.BENCHMARK_ENV_ID``: control every 10 ms, 5 s, ISO 8608
+    class B at 60 km/h, healthy) over seeds 900..903 (disjoint from the benchmark's suite seeds);
+    ``c_sky = 0`` is the passive car. The cost is flat from 2000 to 3000 (at 2 ms too: 0.9473 at
+    2500)::
 
         .venv/bin/python -c "from halfcar_gym.benchmark import skyhook_grid; skyhook_grid()"
         c_sky         0    500   1000   1500   2000   2500   3000   4000   6000   8000
-        cost     1.0754 1.0051 0.9710 0.9547 0.9481 0.9473 0.9502 0.9624 0.9988 1.0410
-        body_acc 0.6310 0.6132 0.6027 0.5962 0.5918 0.5889 0.5869 0.5846 0.5831 0.5832
+        cost     1.0754 1.0052 0.9714 0.9554 0.9492 0.9489 0.9523 0.9657 1.0049 1.0506
+        body_acc 0.6310 0.6147 0.6057 0.6006 0.5978 0.5964 0.5959 0.5968 0.6017 0.6084
 
     Skyhook only adds damping to the body's absolute motion and cannot remove what the passive
     damper transmits from the wheels: at its best here it lowers the cost by 12 % and body
