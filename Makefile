@@ -45,6 +45,7 @@ test: lint rust-test py-test
 
 bench: build
 	cargo bench
+	$(PY) benches/throughput.py --plot docs/throughput.png --write docs/performance.md
 
 clean:
 	rm -rf .venv target

@@ -315,7 +315,7 @@ class VecCore:
         self, seed: int | None = None, mask: npt.NDArray[np.bool_] | None = None
     ) -> tuple[npt.NDArray[np.float32], npt.NDArray[np.float64]]: ...
     def step(
-        self, actions: npt.NDArray[np.float64]
+        self, actions: npt.NDArray[np.float64] | npt.NDArray[np.float32]
     ) -> tuple[
         npt.NDArray[np.float32],
         npt.NDArray[np.float64],

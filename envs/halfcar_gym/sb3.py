@@ -7,7 +7,7 @@ This module imports stable-baselines3 (and so torch); ``import halfcar_gym`` doe
 
 from __future__ import annotations
 
-from collections.abc import Iterable, Sequence
+from collections.abc import Iterable, Iterator, Mapping, MutableMapping, Sequence
 from typing import Any
 
 import gymnasium as gym
@@ -19,6 +19,110 @@ from .envs.vector import HalfCarVectorEnv
 
 __all__ = ["FaultCurriculumCallback", "HalfCarSB3VecEnv", "to_sb3"]
 
+_TIME_LIMIT = "TimeLimit.truncated"
+_TERMINAL = "terminal_observation"
+_MISSING = object()
+
+
+class _StepInfo:
+    """What the info rows of one step share: the info arrays of every car (views of the step's
+    one info buffer), ``TimeLimit.truncated`` of every car (None: no such key, reset infos) and
+    the terminal observations of the cars that ended, by car."""
+
+    __slots__ = ("info", "keys", "time_limit", "terminal")
+
+    def __init__(
+        self, info: dict[str, Any], time_limit: np.ndarray | None, terminal: dict[int, np.ndarray]
+    ) -> None:
+        self.info, self.keys, self.time_limit, self.terminal = info, frozenset(info), time_limit, terminal
+
+
+class InfoRow(MutableMapping):
+    """Car ``i``'s info dict of one step, built only when read: reading one key (``get``,
+    ``[]``, ``in``) costs one lookup; iterating, ``copy()``, or changing the row turns it into a
+    plain dict first. Holds the keys of the vector env's info (one car's values: floats, bools
+    and small arrays), ``TimeLimit.truncated`` and, for a car whose episode ended in the step,
+    ``terminal_observation``. ``copy()`` returns a plain ``dict``.
+    """
+
+    __slots__ = ("_shared", "_i", "_dict")
+
+    def __init__(self, shared: _StepInfo, i: int) -> None:
+        self._shared, self._i, self._dict = shared, i, None
+
+    def _lookup(self, key: str) -> Any:
+        s, i = self._shared, self._i
+        if key in s.keys:
+            v = s.info[key][i]
+            return v.copy() if isinstance(v, np.ndarray) else v.item()
+        if key == _TIME_LIMIT and s.time_limit is not None:
+            return bool(s.time_limit[i])
+        if key == _TERMINAL:
+            return s.terminal.get(i, _MISSING)
+        return _MISSING
+
+    def _materialise(self) -> dict[str, Any]:
+        d = self._dict
+        if d is None:
+            s, i = self._shared, self._i
+            d = {key: self._lookup(key) for key in s.info}
+            if s.time_limit is not None:
+                d[_TIME_LIMIT] = bool(s.time_limit[i])
+            if i in s.terminal:
+                d[_TERMINAL] = s.terminal[i]
+            self._dict = d
+        return d
+
+    def __getitem__(self, key: str) -> Any:
+        if self._dict is not None:
+            return self._dict[key]
+        v = self._lookup(key)
+        if v is _MISSING:
+            raise KeyError(key)
+        return v
+
+    def get(self, key: str, default: Any = None) -> Any:
+        if self._dict is not None:
+            return self._dict.get(key, default)
+        v = self._lookup(key)
+        return default if v is _MISSING else v
+
+    def __contains__(self, key: object) -> bool:
+        if self._dict is not None:
+            return key in self._dict
+        s = self._shared
+        return (
+            key in s.keys
+            or (key == _TIME_LIMIT and s.time_limit is not None)
+            or (key == _TERMINAL and self._i in s.terminal)
+        )
+
+    def __setitem__(self, key: str, value: Any) -> None:
+        self._materialise()[key] = value
+
+    def __delitem__(self, key: str) -> None:
+        del self._materialise()[key]
+
+    def __iter__(self) -> Iterator[str]:
+        return iter(self._materialise())
+
+    def __len__(self) -> int:
+        return len(self._materialise())
+
+    def copy(self) -> dict[str, Any]:
+        return dict(self._materialise())
+
+    def __eq__(self, other: object) -> bool:
+        if isinstance(other, Mapping):
+            return self._materialise() == dict(other)
+        return NotImplemented
+
+    def __repr__(self) -> str:
+        return repr(self._materialise())
+
+    def __reduce__(self) -> tuple[Any, ...]:
+        return (dict, (self._materialise(),))
+
 
 class HalfCarSB3VecEnv(VecEnv):
     """An SB3 ``VecEnv`` over a :class:`~halfcar_gym.envs.HalfCarVectorEnv`.
@@ -28,6 +132,11 @@ class HalfCarSB3VecEnv(VecEnv):
     ``TimeLimit.truncated`` (truncated and not terminated, for PPO's bootstrap), and the returned
     observation is the first of the new episode. ``seed(s)`` seeds car i with ``s + i`` at the
     next reset; ``set_options`` passes ``road``/``fault`` options to the next reset.
+
+    ``step`` returns the infos as a list of :class:`InfoRow`, dict-like rows built only when
+    read, from views of the step's one info buffer: SB3's per-car ``info.get("episode")`` or
+    ``infos[i].get("terminal_observation")`` cost a lookup, not a dict of 25 entries per car.
+    ``copy()`` (as ``VecMonitor`` does) gives a plain dict; ``reset_infos`` are rows too.
 
     The cars live in one Rust batch, so ``get_attr``/``set_attr``/``env_method`` act on the one
     vector env and return its value once per requested index.
@@ -63,7 +172,8 @@ class HalfCarSB3VecEnv(VecEnv):
                     self._engine.core.reset(int(s) - i, mask)
             obs, raw = self._engine.core.reset(None, np.zeros(n, dtype=bool))
             info = self._engine.info_dict(raw)
-        self.reset_infos = [self._row(info, i) for i in range(n)]
+        shared = _StepInfo(info, None, {})
+        self.reset_infos = [InfoRow(shared, i) for i in range(n)]
         self._reset_seeds()
         self._reset_options()
         return obs
@@ -77,20 +187,19 @@ class HalfCarSB3VecEnv(VecEnv):
         obs, reward, terminated, truncated, raw = self._engine.step(self._actions)
         self._actions = None
         dones = terminated | truncated
-        info = self._engine.info_dict(raw)
-        infos = [self._row(info, i) for i in range(self.num_envs)]
-        for i in range(self.num_envs):
-            infos[i]["TimeLimit.truncated"] = bool(truncated[i] and not terminated[i])
+        terminal: dict[int, np.ndarray] = {}
         if dones.any():
             idx = np.flatnonzero(dones)
-            terminal = obs[idx].copy()
+            terminal = dict(zip(idx.tolist(), obs[idx], strict=True))  # rows of a copy
             new_obs, new_raw = self._engine.core.reset(None, dones)
             self._engine.last_info = new_raw
-            new_info = self._engine.info_dict(new_raw)
+            reset_shared = _StepInfo(self._engine.info_dict(new_raw), None, {})
+            for i in terminal:
+                self.reset_infos[i] = InfoRow(reset_shared, i)
             obs = new_obs
-            for k, i in enumerate(idx.tolist()):
-                infos[i]["terminal_observation"] = terminal[k]
-                self.reset_infos[i] = self._row(new_info, i)
+        # Rows built lazily: nothing per car here beyond one small object each.
+        shared = _StepInfo(self._engine.info_dict(raw), truncated & ~terminated, terminal)
+        infos = list(map(InfoRow, [shared] * self.num_envs, range(self.num_envs)))
         return obs, reward.astype(np.float32), dones, infos
 
     def close(self) -> None:
@@ -152,14 +261,6 @@ class HalfCarSB3VecEnv(VecEnv):
                 raise ValueError(f"set_options: {key!r} must be given for every car or none")
             merged[key] = values
         return merged
-
-    @staticmethod
-    def _row(info: dict[str, Any], i: int) -> dict[str, Any]:
-        out: dict[str, Any] = {}
-        for key, value in info.items():
-            v = value[i]
-            out[key] = v.copy() if isinstance(v, np.ndarray) else v.item()
-        return out
 
     def _get_indices(self, indices: VecEnvIndices) -> Iterable[int]:
         if indices is None:

@@ -45,6 +45,8 @@ pub struct StepRecord {
 #[derive(Debug, Clone)]
 pub struct Car {
     params: Params,
+    /// `params.static_tire_load()`, computed once (the parameters never change).
+    static_load: [f64; 2],
     dt: f64,
     road: RoadState,
     fault: Fault,
@@ -66,6 +68,7 @@ impl Car {
         positive("dt", dt)?;
         let road_state = RoadState::new(road, params.wheelbase(), dt, derive_seed(seed, ROAD_STREAM))?;
         let mut car = Car {
+            static_load: params.static_tire_load(),
             params,
             dt,
             road: road_state,
@@ -123,7 +126,7 @@ impl Car {
         let road =
             RoadInput { height: end, rate: [(end[0] - start[0]) / self.dt, (end[1] - start[1]) / self.dt] };
         let outputs = plant::outputs(p, &self.state, &road, force);
-        self.metrics.record(&outputs, force, p.travel_limit, p.static_tire_load());
+        self.metrics.record(&outputs, force, p.travel_limit, self.static_load);
         self.last = StepRecord {
             t: self.time(),
             outputs,
@@ -154,6 +157,12 @@ impl Car {
     /// The parameters.
     pub fn params(&self) -> &Params {
         &self.params
+    }
+
+    /// Static tire loads `[front, rear]` (N) of the parameters ([`Params::static_tire_load`]).
+    #[inline]
+    pub fn static_tire_load(&self) -> [f64; 2] {
+        self.static_load
     }
 
     /// Vehicle speed of the car's road (the speed of its [`RoadSpec`]), m/s.
@@ -207,7 +216,8 @@ impl Car {
         let mut metrics = Metrics::new(dt);
         metrics.load_state(r)?;
         let last = r.get()?;
-        Ok(Car { params, dt, road, fault, fault_state, actuator, state, steps, metrics, last })
+        let static_load = params.static_tire_load();
+        Ok(Car { params, static_load, dt, road, fault, fault_state, actuator, state, steps, metrics, last })
     }
 
     /// Whether the state is finite.

@@ -40,7 +40,7 @@ pub struct RoadInput {
 }
 
 /// Suspension deflection `dᵢ = zsᵢ − zuᵢ` (m) and its rate (m/s), front and rear.
-#[inline]
+#[inline(always)]
 pub fn deflection(p: &Params, x: &State) -> ([f64; 2], [f64; 2]) {
     let zs = [x[HEAVE] - p.a * x[PITCH], x[HEAVE] + p.b * x[PITCH]];
     let vs = [x[HEAVE_RATE] - p.a * x[PITCH_RATE], x[HEAVE_RATE] + p.b * x[PITCH_RATE]];
@@ -51,7 +51,7 @@ pub fn deflection(p: &Params, x: &State) -> ([f64; 2], [f64; 2]) {
 }
 
 /// Passive suspension force on the body at each corner (spring + damper, no actuator), N.
-#[inline]
+#[inline(always)]
 pub fn passive_force(p: &Params, d: [f64; 2], dd: [f64; 2]) -> [f64; 2] {
     let q = |v: f64| match p.damper_law {
         DamperLaw::Signed => v * v.abs(),
@@ -73,7 +73,7 @@ pub fn corner_forces(p: &Params, heave: f64, moment: f64) -> [f64; 2] {
 
 /// Dynamic tire load (tire force beyond the static load, compression positive), N:
 /// `kt (zg − zu) + ct (żg − żu)` per axle.
-#[inline]
+#[inline(always)]
 pub fn tire_load(p: &Params, x: &State, road: &RoadInput) -> [f64; 2] {
     [
         p.kt_front * (road.height[0] - x[WHEEL_FRONT]) + p.ct_front * (road.rate[0] - x[WHEEL_FRONT_RATE]),
@@ -83,7 +83,7 @@ pub fn tire_load(p: &Params, x: &State, road: &RoadInput) -> [f64; 2] {
 
 /// Time derivative of the state under road input `road` and delivered actuator forces `u` (N,
 /// positive pushes the body up and the wheel down).
-#[inline]
+#[inline(always)]
 pub fn derivative(p: &Params, x: &State, road: &RoadInput, u: [f64; 2]) -> State {
     let (d, dd) = deflection(p, x);
     let fp = passive_force(p, d, dd);
@@ -101,14 +101,14 @@ pub fn derivative(p: &Params, x: &State, road: &RoadInput, u: [f64; 2]) -> State
     ]
 }
 
-#[inline]
+#[inline(always)]
 fn axpy(x: &State, h: f64, k: &State) -> State {
     std::array::from_fn(|i| x[i] + h * k[i])
 }
 
 /// One classical RK4 step of length `dt` (s). The road is linear in time over the step, from
 /// `start` to `end` heights (its rate is the constant slope); `u` is held over the step.
-#[inline]
+#[inline(always)]
 pub fn rk4_step(p: &Params, x: &State, start: [f64; 2], end: [f64; 2], u: [f64; 2], dt: f64) -> State {
     let rate = [(end[0] - start[0]) / dt, (end[1] - start[1]) / dt];
     let at = |s: f64| RoadInput {
@@ -139,7 +139,7 @@ pub struct Outputs {
 }
 
 /// Outputs at state `x` with road `road` and delivered forces `u`.
-#[inline]
+#[inline(always)]
 pub fn outputs(p: &Params, x: &State, road: &RoadInput, u: [f64; 2]) -> Outputs {
     let dx = derivative(p, x, road, u);
     let (d, dd) = deflection(p, x);

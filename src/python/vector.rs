@@ -2,7 +2,7 @@
 //! with one car, behind the single `HalfCarEnv`). Validation at the boundary, the GIL released
 //! around each batch step, persistent output buffers copied into fresh numpy arrays.
 use numpy::ndarray::ArrayView2;
-use numpy::{PyArray1, PyArray2, PyReadonlyArray1, PyReadonlyArray2, PyUntypedArrayMethods, ToPyArray};
+use numpy::{PyArray1, PyArray2, PyArrayMethods, PyReadonlyArray1, PyUntypedArrayMethods, ToPyArray};
 use pyo3::exceptions::{PyRuntimeError, PyTypeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::{PyBytes, PyDict};
@@ -417,26 +417,38 @@ impl VecCore {
         Ok((self.obs_array(py)?, self.info_array(py)?))
     }
 
-    /// One control period for every car under `actions` (float64, shape (N, 2)); next-step
-    /// autoreset. Wrong shape or a non-finite value raises ValueError (naming the car) and
-    /// changes nothing. Returns `(obs, reward, terminated, truncated, info)`.
-    fn step<'py>(
-        &mut self,
-        py: Python<'py>,
-        actions: PyReadonlyArray2<'py, f64>,
-    ) -> PyResult<StepReturn<'py>> {
+    /// One control period for every car under `actions` (float64 or float32, shape (N, 2), any
+    /// strides); next-step autoreset. Wrong shape or a non-finite value raises ValueError (naming
+    /// the car) and changes nothing; another dtype raises TypeError. Validated here only (the
+    /// Python wrappers do not check again). Returns `(obs, reward, terminated, truncated, info)`.
+    fn step<'py>(&mut self, py: Python<'py>, actions: &Bound<'py, PyAny>) -> PyResult<StepReturn<'py>> {
         self.alive()?;
         let n = self.n();
-        if actions.shape() != [n, 2] {
-            return Err(PyValueError::new_err(format!(
-                "actions must have shape ({n}, 2) (one row per car: front, rear), got {:?}",
-                actions.shape()
-            )));
+        let bad_shape = |shape: &[usize]| {
+            PyValueError::new_err(format!(
+                "actions must have shape ({n}, 2) (one row per car: front, rear), got {shape:?}"
+            ))
+        };
+        if let Ok(a) = actions.cast::<PyArray2<f64>>() {
+            let a = a.try_readonly()?;
+            if a.shape() != [n, 2] {
+                return Err(bad_shape(a.shape()));
+            }
+            match a.as_slice() {
+                Ok(src) => self.actions.copy_from_slice(src),
+                Err(_) => self.actions.iter_mut().zip(a.as_array().iter()).for_each(|(d, s)| *d = *s),
+            }
+        } else if let Ok(a) = actions.cast::<PyArray2<f32>>() {
+            let a = a.try_readonly()?;
+            if a.shape() != [n, 2] {
+                return Err(bad_shape(a.shape()));
+            }
+            self.actions.iter_mut().zip(a.as_array().iter()).for_each(|(d, s)| *d = f64::from(*s));
+        } else {
+            return Err(PyTypeError::new_err(
+                "actions must be a float64 or float32 numpy array of shape (N, 2)",
+            ));
         }
-        for (dst, src) in self.actions.iter_mut().zip(actions.as_array().iter()) {
-            *dst = *src;
-        }
-        drop(actions);
         self.batch.check_actions(&self.actions).map_err(to_py)?;
         let VecCore { batch, actions, obs, reward, terminated, truncated, info, .. } = self;
         let outcome = py.detach(|| {

@@ -794,7 +794,7 @@ impl EnvCar {
         // The car's own parameters: domain randomisation may change them per episode.
         let (force_limit, travel_limit, static_load) = {
             let p = self.car.params();
-            (p.force_limit, p.travel_limit, p.static_tire_load())
+            (p.force_limit, p.travel_limit, self.car.static_tire_load())
         };
         let a = action.map(|v| if v.is_finite() { v.clamp(-1.0, 1.0) } else { 0.0 });
         self.last_action = a;

@@ -96,3 +96,29 @@ def test_sac_runs_on_the_single_env():
     model = SAC("MlpPolicy", env, learning_starts=50, batch_size=64, train_freq=4, seed=0, device="cpu")
     model.learn(total_timesteps=300)
     assert model.num_timesteps == 300
+
+
+def test_lazy_info_rows_read_like_dicts():
+    venv = to_sb3(gym.make_vec(ENV_ID, num_envs=3, max_episode_steps=2))
+    venv.reset()
+    ref = gym.make_vec(ENV_ID, num_envs=3, max_episode_steps=2)
+    ref.reset(seed=None)
+    _, _, dones, infos = venv.step(np.full((3, 2), 0.1, dtype=np.float32))
+    assert len(infos) == 3 and not dones.any()
+    row = infos[1]
+    assert row.get("episode") is None and "episode" not in row and "terminal_observation" not in row
+    assert row["TimeLimit.truncated"] is False and isinstance(row["t"], float)
+    assert row["state"].shape == (8,) and isinstance(row["diverged"], bool)
+    plain = row.copy()
+    assert type(plain) is dict and set(plain) == set(row.keys()) and plain == row
+    row["extra"] = 1  # a change turns the row into a dict, the other rows are untouched
+    assert row["extra"] == 1 and "extra" not in infos[0]
+    _, _, dones, infos = venv.step(np.full((3, 2), 0.1, dtype=np.float32))
+    assert dones.all()
+    assert all(i["TimeLimit.truncated"] and i["terminal_observation"].shape == (12,) for i in infos)
+    assert all(r["t"] == 0.0 for r in venv.reset_infos)
+    mon = VecMonitor(venv)
+    mon.reset()
+    mon.step(np.zeros((3, 2), dtype=np.float32))
+    _, _, dones, infos = mon.step(np.zeros((3, 2), dtype=np.float32))
+    assert dones.all() and all(info["episode"]["l"] == 2 for info in infos)

@@ -6,6 +6,7 @@ from __future__ import annotations
 import copy
 import math
 import numbers
+import operator
 from collections.abc import Mapping, Sequence
 from typing import Any
 
@@ -44,6 +45,8 @@ RENDER_MODES = ["rgb_array"]
 #: deflections and the road slope, so the observation holds the whole state ``lqr`` uses).
 OBSERVE_MODES = ("sensors", "state")
 _SEED_LIMIT = 2**63
+#: Action dtypes ``VecCore.step`` reads without a conversion in Python.
+_ACTION_DTYPES = (np.dtype(np.float64), np.dtype(np.float32))
 #: Version of the env snapshots of ``get_state()`` (the dict around the core's bytes, whose own
 #: format version the Rust core checks); a snapshot of another version raises ValueError.
 ENV_STATE_VERSION = 1
@@ -209,6 +212,9 @@ class Engine:
         self.obs_names = self.core.obs_names
         self.layout = self.core.info_layout()
         self.indicators = self.core.indicator_names()
+        self._action_shape = (num_envs, 2)
+        self._info_plan = self._plan_info()
+        self._info_fast = self._fast_info_plan()
         self.car_rngs: list[np.random.Generator] | None = None
         self.last_info: np.ndarray | None = None
         self.seeded = False
@@ -310,6 +316,20 @@ class Engine:
         """One step of the core. With ``resample`` the Python road/fault samplers draw the next
         episode of each car that ended (for the autoreset that follows); without, the reset that
         the caller makes draws (``reset`` does)."""
+        a = actions
+        # Fast path: a float array of the right shape goes straight to Rust, which checks the
+        # values (finite, naming the car) once. Anything else is converted here first.
+        if type(a) is not np.ndarray or a.dtype not in _ACTION_DTYPES or a.shape != self._action_shape:
+            a = self._convert_actions(a)
+        obs, reward, terminated, truncated, info = self.core.step(a)
+        self.last_info = info
+        if resample and (self.road_sampler is not None or self.fault_sampler is not None):
+            for i in np.flatnonzero(terminated | truncated).tolist():
+                # Drawn now, used by the next-step autoreset (or the next reset).
+                self._resample(i)
+        return obs, reward, terminated, truncated, info
+
+    def _convert_actions(self, actions: Any) -> np.ndarray:
         n = self.num_envs
         try:
             a = np.asarray(actions, dtype=np.float64)
@@ -321,17 +341,7 @@ class Engine:
             raise ValueError(
                 f"actions must have shape ({n}, 2) (one row per car: front, rear), got {a.shape}"
             )
-        bad = ~np.isfinite(a)
-        if bad.any():
-            i, j = np.argwhere(bad)[0]
-            raise ValueError(f"actions[{i}][{j}] of car {i} is {a[i, j]}: expected a finite number")
-        obs, reward, terminated, truncated, info = self.core.step(np.ascontiguousarray(a))
-        self.last_info = info
-        if resample and (self.road_sampler is not None or self.fault_sampler is not None):
-            for i in np.flatnonzero(terminated | truncated).tolist():
-                # Drawn now, used by the next-step autoreset (or the next reset).
-                self._resample(i)
-        return obs, reward, terminated, truncated, info
+        return a
 
     # ---- snapshots --------------------------------------------------------------------------
     def python_state(self) -> dict[str, Any]:
@@ -388,27 +398,79 @@ class Engine:
         return apply
 
     # ---- info -------------------------------------------------------------------------------
+    def _plan_info(self) -> list[tuple[str, int, int, int]]:
+        """``(key, kind, start, stop)`` per info key: kind 0 a float column, 1 a float block,
+        2 a bool column, 3 a bool block, 4 an int64 block."""
+        plan: list[tuple[str, int, int, int]] = []
+        for key, start, stop in self.layout:
+            if key == "indicators":
+                plan.extend((name, 0, start + k, start + k + 1) for k, name in enumerate(self.indicators))
+            elif key in ("diverged", "travel_exceeded"):
+                plan.append((key, 2, start, stop))
+            elif key == "fault_kind":
+                plan.append((key, 4, start, stop))
+            elif key == "fault_active":
+                plan.append((key, 3, start, stop))
+            elif key == "t":
+                plan.append((key, 0, start, stop))
+            else:
+                plan.append((key, 1, start, stop))
+        return plan
+
+    def _fast_info_plan(self) -> tuple[Any, ...]:
+        """What ``info_dict`` of every car needs, precomputed: the keys in order, one getter of
+        every float view, the column range of the bool entries (compared once) and the views of
+        it per bool key, and the int64 entries."""
+        order = tuple(key for key, *_ in self._info_plan)
+        floats = [
+            (key, (slice(None), start) if kind == 0 else (slice(None), slice(start, stop)))
+            for key, kind, start, stop in self._info_plan
+            if kind in (0, 1)
+        ]
+        bools = [(key, kind, start, stop) for key, kind, start, stop in self._info_plan if kind in (2, 3)]
+        lo = min(start for _, _, start, _ in bools)
+        hi = max(stop for _, _, _, stop in bools)
+        bool_views = tuple(
+            (key, (slice(None), start - lo) if kind == 2 else (slice(None), slice(start - lo, stop - lo)))
+            for key, kind, start, stop in bools
+        )
+        ints = tuple(
+            (key, (slice(None), slice(start, stop)))
+            for key, kind, start, stop in self._info_plan
+            if kind == 4
+        )
+        getter = operator.itemgetter(*(index for _, index in floats))
+        return order, tuple(key for key, _ in floats), getter, slice(lo, hi), bool_views, ints
+
     def info_dict(self, info: np.ndarray, row: int | None = None) -> dict[str, Any]:
         """Info of every car (``row=None``, arrays with a leading N axis) or of car ``row``.
 
+        The arrays of every car are views of ``info`` (one fresh buffer per step, of which
+        ``VecCore.step`` returns a copy), except the bool and int entries (converted).
         ``fault_kind`` codes index ``halfcar_gym.FAULT_KIND_NAMES``."""
         out: dict[str, Any] = {}
-        data = info if row is None else info[row]
-        for key, start, stop in self.layout:
-            block = data[..., start:stop]
-            if key == "indicators":
-                for k, name in enumerate(self.indicators):
-                    out[name] = block[..., k].copy() if row is None else float(block[k])
-            elif key in ("diverged", "travel_exceeded"):
-                out[key] = block[..., 0] > 0.5 if row is None else bool(block[0] > 0.5)
-            elif key == "fault_kind":
-                out[key] = block.astype(np.int64)
-            elif key == "fault_active":
-                out[key] = block > 0.5
-            elif key == "t":
-                out[key] = block[..., 0].copy() if row is None else float(block[0])
+        if row is None:
+            order, float_keys, getter, flag_cols, bool_views, ints = self._info_fast
+            out = dict.fromkeys(order)
+            out.update(zip(float_keys, getter(info), strict=True))
+            flags = info[:, flag_cols] > 0.5
+            for key, index in bool_views:
+                out[key] = flags[index]
+            for key, index in ints:
+                out[key] = info[index].astype(np.int64)
+            return out
+        data = info[row]
+        for key, kind, start, stop in self._info_plan:
+            if kind == 0:
+                out[key] = float(data[start])
+            elif kind == 1:
+                out[key] = data[start:stop].copy()
+            elif kind == 2:
+                out[key] = bool(data[start] > 0.5)
+            elif kind == 3:
+                out[key] = data[start:stop] > 0.5
             else:
-                out[key] = block.copy()
+                out[key] = data[start:stop].astype(np.int64)
         return out
 
 

@@ -122,6 +122,9 @@ class HalfCarVectorEnv(Snapshots, SamplerControls, VectorEnv):
         if not self._has_reset:
             raise ResetNeeded("Cannot call step() before calling reset() on the vector env (make_vec)")
         mode = self.autoreset_mode
+        if mode is AutoresetMode.NEXT_STEP:  # the common case, nothing per car in Python
+            obs, reward, terminated, truncated, raw = self._engine.step(actions)
+            return obs, reward, terminated, truncated, self._engine.info_dict(raw)
         if mode == AutoresetMode.DISABLED and self._ended.any():
             cars = np.flatnonzero(self._ended).tolist()
             raise ValueError(
