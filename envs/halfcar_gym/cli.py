@@ -316,6 +316,8 @@ def train_cmd(args: argparse.Namespace, argv: Sequence[str] | None) -> int:
         seed=args.seed,
         out=args.out,
         conf=args.conf,
+        observe_fault=args.observe_fault,
+        observe_force=args.observe_force,
         env_kwargs=None if args.residual_on is None else {"residual_on": args.residual_on},
         progress=not args.no_progress,
         command=" ".join(["halfcar-gym", *(sys.argv[1:] if argv is None else argv)]),
@@ -433,6 +435,18 @@ def main(argv: Sequence[str] | None = None) -> int:
         "--out", default=None, help="output directory (default runs/<algo>-<mode>-<faults>-s<seed>)"
     )
     t.add_argument("--conf", default=None, help="RL Zoo YAML (default agents/hyperparams/<algo>.yml)")
+    t.add_argument(
+        "--observe-fault",
+        action=argparse.BooleanOptionalAction,
+        default=None,
+        help="observe the actuator effectiveness (privileged; default: with --faults curriculum)",
+    )
+    t.add_argument(
+        "--observe-force",
+        action=argparse.BooleanOptionalAction,
+        default=None,
+        help="observe the delivered actuator forces (a load cell; default: with --faults curriculum)",
+    )
     t.add_argument(
         "--residual-on",
         default=None,

@@ -156,8 +156,14 @@ def test_train_calls_training(monkeypatch, tmp_path, capsys):
         "--out",
         str(tmp_path),
         "--no-progress",
+        "--no-observe-fault",
+        "--observe-force",
+        "--residual-on",
+        "lqr",
     ]
     assert cli.main(argv) == 0
+    assert seen["observe_fault"] is False and seen["observe_force"] is True
+    assert seen["env_kwargs"] == {"residual_on": "lqr"}
     assert seen["algo"] == "td3" and seen["action_mode"] == "gain" and seen["faults"] == "curriculum"
     assert seen["exclude_kinds"] == ["dead", "stuck"] and seen["observe"] == "sensors"
     assert seen["timesteps"] == 10 and seen["seed"] == 3 and seen["progress"] is False
