@@ -16,9 +16,12 @@ run ppo-force-healthy 0 --algo ppo --action-mode force & run ppo-force-curriculu
 run ppo-gain-healthy 0 --algo ppo --action-mode gain & run ppo-gain-curriculum 0 --algo ppo --action-mode gain --faults curriculum & wait
 run ppo-force-curriculum-no-stuck 0 --algo ppo --action-mode force --faults curriculum --exclude-kinds stuck &
 run ppo-residual-lqr-curriculum 0 --algo ppo --action-mode force --faults curriculum --residual-on lqr & wait
-run ppo-force-healthy 1 --algo ppo --action-mode force & run ppo-force-curriculum 1 --algo ppo --action-mode force --faults curriculum & wait
+FS=(--algo ppo --action-mode force --faults curriculum --no-observe-fault)  # force sensors, no privileged fault state
+run ppo-force-curriculum-forcesensor 0 "${FS[@]}" & run ppo-force-healthy 1 --algo ppo --action-mode force & wait
+run ppo-force-curriculum 1 --algo ppo --action-mode force --faults curriculum & run ppo-force-curriculum-forcesensor 1 "${FS[@]}" & wait
 run ppo-force-healthy 2 --algo ppo --action-mode force & run ppo-force-curriculum 2 --algo ppo --action-mode force --faults curriculum & wait
-for name in ppo-force-healthy ppo-force-curriculum ppo-gain-healthy ppo-gain-curriculum \
-            ppo-force-curriculum-no-stuck ppo-residual-lqr-curriculum; do
+run ppo-force-curriculum-forcesensor 2 "${FS[@]}" & wait
+for name in ppo-force-healthy ppo-force-curriculum ppo-force-curriculum-forcesensor ppo-gain-healthy \
+            ppo-gain-curriculum ppo-force-curriculum-no-stuck ppo-residual-lqr-curriculum; do
   .venv/bin/python agents/ship.py "runs/$name-s0" "$name"
 done
