@@ -4,43 +4,16 @@ use std::sync::Arc;
 
 use halfcar::control::{ControllerConfig, ControllerKind};
 use halfcar::model::road::RoadSpec;
-use halfcar::rl::batch::{Batch, StepBuffers};
+use halfcar::rl::batch::Batch;
 use halfcar::rl::env::{ActionMode, EnvCar, EnvConfig, INFO_DIM, INFO_TRAVEL};
+
+mod common;
+use common::Out;
 
 /// Deterministic pseudo-random actions in [-1.2, 1.2] (some beyond the clip range).
 fn action(step: usize, car: usize, axle: usize) -> f64 {
     let h = halfcar::model::car::derive_seed((step * 1000 + car) as u64, axle as u64 + 7);
     (h >> 11) as f64 / (1u64 << 53) as f64 * 2.4 - 1.2
-}
-
-struct Out {
-    obs: Vec<f32>,
-    reward: Vec<f64>,
-    terminated: Vec<bool>,
-    truncated: Vec<bool>,
-    info: Vec<f64>,
-}
-
-impl Out {
-    fn new(n: usize, d: usize) -> Self {
-        Out {
-            obs: vec![0.0; n * d],
-            reward: vec![0.0; n],
-            terminated: vec![false; n],
-            truncated: vec![false; n],
-            info: vec![0.0; n * INFO_DIM],
-        }
-    }
-
-    fn buffers(&mut self) -> StepBuffers<'_> {
-        StepBuffers {
-            obs: &mut self.obs,
-            reward: &mut self.reward,
-            terminated: &mut self.terminated,
-            truncated: &mut self.truncated,
-            info: &mut self.info,
-        }
-    }
 }
 
 fn config(mode: ActionMode) -> EnvConfig {

@@ -4,55 +4,15 @@
 //! refused, and no corruption of the bytes can panic the loader.
 use halfcar::control::{ControllerConfig, ControllerKind};
 use halfcar::model::road::RoadSpec;
-use halfcar::rl::batch::{Batch, StepBuffers};
-use halfcar::rl::env::{ActionMode, EnvConfig, INFO_DIM};
+use halfcar::rl::batch::Batch;
+use halfcar::rl::env::{ActionMode, EnvConfig};
 use halfcar::rl::fault_sampler::FaultSamplerConfig;
 use halfcar::rl::randomisation::DomainRandomisation;
 use halfcar::snapshot::{Reader, Writer, FORMAT_VERSION};
 use proptest::prelude::*;
 
-/// The outputs of one step, bit for bit.
-type Bits = (Vec<u32>, Vec<u64>, Vec<bool>, Vec<bool>, Vec<u64>);
-
-struct Out {
-    obs: Vec<f32>,
-    reward: Vec<f64>,
-    terminated: Vec<bool>,
-    truncated: Vec<bool>,
-    info: Vec<f64>,
-}
-
-impl Out {
-    fn new(n: usize, d: usize) -> Self {
-        Out {
-            obs: vec![0.0; n * d],
-            reward: vec![0.0; n],
-            terminated: vec![false; n],
-            truncated: vec![false; n],
-            info: vec![0.0; n * INFO_DIM],
-        }
-    }
-
-    fn buffers(&mut self) -> StepBuffers<'_> {
-        StepBuffers {
-            obs: &mut self.obs,
-            reward: &mut self.reward,
-            terminated: &mut self.terminated,
-            truncated: &mut self.truncated,
-            info: &mut self.info,
-        }
-    }
-
-    fn bits(&self) -> Bits {
-        (
-            self.obs.iter().map(|v| v.to_bits()).collect(),
-            self.reward.iter().map(|v| v.to_bits()).collect(),
-            self.terminated.clone(),
-            self.truncated.clone(),
-            self.info.iter().map(|v| v.to_bits()).collect(),
-        )
-    }
-}
+mod common;
+use common::Out;
 
 fn config(kind: u8) -> EnvConfig {
     let base = EnvConfig {
