@@ -21,6 +21,7 @@ run ppo-force-curriculum-forcesensor 0 "${FS[@]}" & run ppo-force-healthy 1 --al
 run ppo-force-curriculum 1 --algo ppo --action-mode force --faults curriculum & run ppo-force-curriculum-forcesensor 1 "${FS[@]}" & wait
 run ppo-force-healthy 2 --algo ppo --action-mode force & run ppo-force-curriculum 2 --algo ppo --action-mode force --faults curriculum & wait
 run ppo-force-curriculum-forcesensor 2 "${FS[@]}" & run ppo-force-sensors-curriculum 0 "${FS[@]}" --observe sensors & wait
+run ppo-force-sensors-curriculum 1 "${FS[@]}" --observe sensors & run ppo-force-sensors-curriculum 2 "${FS[@]}" --observe sensors & wait
 for name in ppo-force-healthy ppo-force-curriculum ppo-force-curriculum-forcesensor ppo-force-sensors-curriculum \
             ppo-gain-healthy ppo-gain-curriculum ppo-force-curriculum-no-stuck ppo-residual-lqr-curriculum; do
   .venv/bin/python agents/ship.py "runs/$name-s0" "$name"
