@@ -301,13 +301,19 @@ impl EnvConfig {
         self.gain_law.validate()
     }
 
-    /// The residual base controller, built for this env (an `lqr` on the env's reward weights).
-    fn build_base(&self) -> Result<Option<Box<dyn Controller>>> {
-        let Some(mut base) = self.residual_on else { return Ok(None) };
-        if base.kind == ControllerKind::Lqr {
-            base.lqr = base.lqr.with_reward(&self.reward);
+    /// `config` as it runs in this env: an `lqr` takes the env's reward weights as its cost
+    /// weights, so that it is designed on the env's own reward.
+    pub fn on_env_reward(&self, mut config: ControllerConfig) -> ControllerConfig {
+        if config.kind == ControllerKind::Lqr {
+            config.lqr = config.lqr.with_reward(&self.reward);
         }
-        base.build(self.control_period()).map(Some)
+        config
+    }
+
+    /// The residual base controller, built for this env ([`EnvConfig::on_env_reward`]).
+    fn build_base(&self) -> Result<Option<Box<dyn Controller>>> {
+        let Some(base) = self.residual_on else { return Ok(None) };
+        self.on_env_reward(base).build(self.control_period()).map(Some)
     }
 
     /// Control period, s.

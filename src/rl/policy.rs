@@ -54,10 +54,7 @@ impl ReferencePolicy {
     /// of `smc`, `fosmc`, `rbf_fosmc`. An `lqr` config takes the env's reward weights as its cost
     /// weights (the env's weights win over `config.lqr`'s).
     pub fn new(config: &ControllerConfig, env: &EnvConfig, cars: usize) -> Result<Self> {
-        let mut config = *config;
-        if config.kind == ControllerKind::Lqr {
-            config.lqr = config.lqr.with_reward(&env.reward);
-        }
+        let config = env.on_env_reward(*config);
         config.validate()?;
         let name = CONTROLLER_NAMES[config.kind as usize];
         if env.action_mode == ActionMode::Gain {
