@@ -318,13 +318,15 @@ def train(
     venv = VecMonitor(timed)
     if norm is not None:
         venv = VecNormalize(venv, gamma=gamma, **norm)
-    eval_kw = dict(kw)
-    if with_faults:  # evaluate on the full-severity distribution the curriculum ends at
-        eval_kw["faults"] = curriculum_sampler(exclude_kinds)
-        eval_kw["faults"].severity = 1.0
+    # The env at the curriculum's end (full severity): what the evaluation callback drives and
+    # what meta.json records as the agent's env (the engine copies the sampler it is given).
+    end_kw = dict(kw)
+    if with_faults:
+        end_kw["faults"] = curriculum_sampler(exclude_kinds)
+        end_kw["faults"].severity = 1.0
     # Wrapped like the training env, so that EvalCallback can sync the VecNormalize statistics.
     # Reseeded at every evaluation: the learning curve is measured on the same held-out cars.
-    fixed = _fixed_seed_env_class()(make_sb3_env(env_id, eval_cars, eval_kw, EVAL_SEED_BASE), EVAL_SEED_BASE)
+    fixed = _fixed_seed_env_class()(make_sb3_env(env_id, eval_cars, end_kw, EVAL_SEED_BASE), EVAL_SEED_BASE)
     eval_env = VecMonitor(timed_class(fixed))
     if norm is not None:
         eval_env = VecNormalize(eval_env, training=False, gamma=gamma, **{**norm, "norm_reward": False})
@@ -374,18 +376,14 @@ def train(
     model.save(out / "model")
     if norm is not None:
         venv.save(str(out / "vecnormalize.pkl"))
-    # What the agent's env is, to rebuild it: the benchmark env's kwargs plus ours; at the curriculum's end.
+    # What the agent's env is, to rebuild it: the registered env's kwargs plus ours.
     import gymnasium as gym
 
-    final_kw = dict(kw)
-    if with_faults:
-        final_kw["faults"] = curriculum_sampler(exclude_kinds)
-        final_kw["faults"].severity = 1.0
     spec_kw = dict(gym.spec(env_id).kwargs)
     meta = {
         "algo": algo,
         "env_id": env_id,
-        "env_kwargs": env_kwargs_to_json({**spec_kw, **final_kw}),
+        "env_kwargs": env_kwargs_to_json({**spec_kw, **end_kw}),
         "action_mode": action_mode,
         "faults": faults,
         "exclude_kinds": list(exclude_kinds),
