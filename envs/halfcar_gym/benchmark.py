@@ -73,6 +73,7 @@ from . import _registration
 from . import evaluate as ev
 from . import scenarios as _scenarios
 from ._core import CONTROLLER_NAMES, FAULT_KIND_NAMES, INDICATORS
+from .executor import Executor, LocalExecutor, get_executor
 from .policies import ConstantGainPolicy, RbfGainScheduler, ReferencePolicy, SkyhookPolicy
 from .scenarios import Scenario, Suite
 
@@ -351,9 +352,11 @@ def _tuning_scenario(duration: float = TUNING_DURATION) -> Scenario:
 
 
 def _mean_cost(
-    spec: Any, period: float, seeds: Sequence[int], overrides: Mapping[str, Any]
+    spec: Any, period: float, seeds: Sequence[int], overrides: Mapping[str, Any], threads: int | None = None
 ) -> dict[str, float]:
     mode = str(overrides.get("action_mode", "force"))
+    if threads is not None:
+        overrides = {**overrides, "num_threads": threads}
     runs = ev.run_env(
         spec,
         [(_tuning_scenario(), list(seeds))],
@@ -364,17 +367,24 @@ def _mean_cost(
     return {m: float(np.mean([r[m] for r in runs])) for m in ("cost", *INDICATORS)}
 
 
+def _grid_point(task: tuple[tuple[float, float], float, list[int], int | None]) -> dict[str, float]:
+    gains, period, seeds, threads = task
+    return _mean_cost(ConstantGainPolicy(gains), period, seeds, {**_COST, "action_mode": "gain"}, threads)
+
+
 def const_gain_grid(
     period: float = DEFAULT_PERIODS[0],
     *,
     grid: int = 5,
     seeds: Sequence[int] = TUNING_SEEDS,
     cache: str | Path | None = None,
+    executor: Executor | None = None,
 ) -> dict[str, Any]:
     """The best constant gain-mode action on a ``grid`` × ``grid`` grid over [-1, 1]², by mean cost
     on the healthy class B scenario (5 s) over ``seeds``: ``{"best": [a_h, a_p], "cost": ...,
     "grid": [{"gains": [a_h, a_p], "cost": ..., "body_acc": ...}, ...], ...}``. ``cache``: a JSON
-    file read if it holds this exact setting, else (re)written."""
+    file read if it holds this exact setting, else (re)written. ``executor``: where the grid's
+    points run (default: here, one after another)."""
     if grid < 1:
         raise ValueError(f"grid = {grid}: expected >= 1")
     key = {
@@ -397,11 +407,10 @@ def const_gain_grid(
             if entry.get("key") == key:
                 return {**entry, "cached": True}
     values = np.linspace(-1.0, 1.0, grid) if grid > 1 else np.array([0.0])
-    rows = []
-    for ah in values:
-        for ap in values:
-            m = _mean_cost(ConstantGainPolicy((ah, ap)), period, seeds, {**_COST, "action_mode": "gain"})
-            rows.append({"gains": [float(ah), float(ap)], **m})
+    ex = executor or LocalExecutor()
+    points = [(float(ah), float(ap)) for ah in values for ap in values]
+    tasks = [(g, float(period), [int(s) for s in seeds], ex.threads_per_task) for g in points]
+    rows = [{"gains": list(g), **m} for g, m in zip(points, ex.map(_grid_point, tasks), strict=True)]
     best = min(rows, key=lambda r: r["cost"])
     entry = {"key": key, "best": best["gains"], "cost": best["cost"], "grid": rows}
     if path is not None:
@@ -698,6 +707,51 @@ def _progress(total: int, enabled: bool):
     return tqdm(total=total, desc="halfcar-gym benchmark", unit="batch", file=sys.stderr)
 
 
+@dataclass
+class _Task:
+    """One benchmark task: ``entry`` at control ``period`` on every scenario and seed of ``suite``,
+    with the vector env on ``threads`` threads (None: its default)."""
+
+    entry: Entry
+    period: float
+    suite: SuiteRun
+    threads: int | None = None
+
+
+def _run_task(t: _Task) -> list[dict[str, Any]] | str:
+    """The task's per-run rows, or why an agent could not run (a baseline's error is raised)."""
+    e, sr = t.entry, t.suite
+    over = dict(e.env_overrides) if t.threads is None else {**e.env_overrides, "num_threads": t.threads}
+    try:
+        results = ev.run_env(
+            e.spec,
+            [(sc, sr.seeds) for sc in sr.scenarios],
+            control_period=t.period,
+            env_overrides=over,
+            env_id=e.env_id,
+        )
+    except ValueError as err:
+        if e.kind != "agent":
+            raise
+        return str(err)
+    runs = []
+    for sc, ms in zip(sr.scenarios, results, strict=True):
+        for seed, m in zip(sr.seeds, ms, strict=True):
+            runs.append(
+                {
+                    "policy": e.label,
+                    "mode": e.mode,
+                    "period": t.period,
+                    "suite": sr.name,
+                    "scenario": sc.name,
+                    "fault_kind": fault_kind(sc),
+                    "seed": seed,
+                    **m,
+                }
+            )
+    return runs
+
+
 def run(
     suites: Sequence[str | Suite] = DEFAULT_SUITES,
     *,
@@ -712,6 +766,7 @@ def run(
     cache_dir: str | Path | None = None,
     series: bool = True,
     progress: bool = True,
+    executor: Executor | str | None = None,
 ) -> BenchmarkResult:
     """Run the benchmark; see the module docstring.
 
@@ -729,8 +784,39 @@ def run(
         cache_dir: where the grid is cached (``const_gain_grid.json``); None: not cached.
         series: also record the body acceleration of one seed for the time-series figure.
         progress: a tqdm bar on stderr.
+        executor: where the tasks (one per policy × period × suite, and one per point of the
+            constant-gain grid) run: ``"local"`` (default), ``"ray"`` or an
+            :class:`~halfcar_gym.executor.Executor`; the numbers are the same on every executor.
     """
     t0 = time.perf_counter()
+    own = not hasattr(executor, "map")
+    ex = get_executor(executor)
+    try:
+        return _run(
+            ex, suites, periods, seeds, duration, quick, policies, agents, const_gain_grid_size,
+            tuning_seeds, cache_dir, series, progress, t0,
+        )  # fmt: skip
+    finally:
+        if own:
+            ex.close()
+
+
+def _run(
+    ex: Executor,
+    suites: Sequence[str | Suite],
+    periods: Sequence[float],
+    seeds: Sequence[int] | None,
+    duration: float | None,
+    quick: bool,
+    policies: Sequence[str] | None,
+    agents: Any,
+    const_gain_grid_size: int,
+    tuning_seeds: Sequence[int],
+    cache_dir: str | Path | None,
+    series: bool,
+    progress: bool,
+    t0: float,
+) -> BenchmarkResult:
     periods = [float(p) for p in periods]
     if not periods or any(not (p > 0 and math.isfinite(p)) for p in periods):
         raise ValueError(f"periods = {periods}: expected control periods > 0 (s)")
@@ -749,7 +835,9 @@ def run(
     for p in periods:
         cg = None
         if "const_gain" in names:
-            const[p] = const_gain_grid(p, grid=const_gain_grid_size, seeds=tuning_seeds, cache=cache)
+            const[p] = const_gain_grid(
+                p, grid=const_gain_grid_size, seeds=tuning_seeds, cache=cache, executor=ex
+            )
             cg = tuple(const[p]["best"])
         es = baseline_entries(names, cg)  # type: ignore[arg-type]
         for e in es:
@@ -765,50 +853,27 @@ def run(
                 entries.append(e)
     entries += agent_list
 
-    jobs = [(sr, sc) for sr in runs_on for sc in sr.scenarios]
-    runs: list[dict[str, Any]] = []
-    not_run: dict[tuple[str, float], str] = {}
     todo = [(p, e) for p in periods for e in entries_by_period[p] + agent_list]
-    bar = _progress(len(todo), progress)
+    tasks: list[_Task] = []
+    not_run: dict[tuple[str, float], str] = {}
+    for p, e in todo:
+        if e.kind == "agent" and abs(e.period - p) > 1e-12:  # type: ignore[operator]
+            not_run[(e.label, p)] = f"agent's control period is {e.period * 1e3:g} ms"  # type: ignore[operator]
+        else:
+            tasks += [_Task(e, p, sr, ex.threads_per_task) for sr in runs_on]
+    bar = _progress(len(tasks), progress)
     try:
-        for p, e in todo:
-            if bar is not None:
-                bar.set_postfix_str(f"{e.label} @ {p * 1e3:g} ms")
-            if e.kind == "agent" and abs(e.period - p) > 1e-12:  # type: ignore[operator]
-                not_run[(e.label, p)] = f"agent's control period is {e.period * 1e3:g} ms"  # type: ignore[operator]
-            else:
-                try:
-                    results = ev.run_env(
-                        e.spec,
-                        [(sc, sr.seeds) for sr, sc in jobs],
-                        control_period=p,
-                        env_overrides=e.env_overrides,
-                        env_id=e.env_id,
-                    )
-                except ValueError as err:
-                    if e.kind != "agent":
-                        raise
-                    not_run[(e.label, p)] = str(err)
-                    results = []
-                for (sr, sc), ms in zip(jobs, results, strict=False):
-                    for seed, m in zip(sr.seeds, ms, strict=True):
-                        runs.append(
-                            {
-                                "policy": e.label,
-                                "mode": e.mode,
-                                "period": p,
-                                "suite": sr.name,
-                                "scenario": sc.name,
-                                "fault_kind": fault_kind(sc),
-                                "seed": seed,
-                                **m,
-                            }
-                        )
-            if bar is not None:
-                bar.update(1)
+        outcomes = ex.map(_run_task, tasks, progress=None if bar is None else bar.update)
     finally:
         if bar is not None:
             bar.close()
+    runs: list[dict[str, Any]] = []
+    for t, out in zip(tasks, outcomes, strict=True):
+        if isinstance(out, str):
+            not_run.setdefault((t.entry.label, t.period), out)
+    for t, out in zip(tasks, outcomes, strict=True):
+        if not isinstance(out, str) and (t.entry.label, t.period) not in not_run:
+            runs += out
 
     rows = _aggregate(runs, entries, runs_on, periods)
     from . import __version__

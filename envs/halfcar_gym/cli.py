@@ -42,6 +42,7 @@ from typing import Any
 from . import evaluate as ev
 from . import scenarios, tuning
 from ._core import INDICATORS
+from .executor import add_executor_args, get_executor
 
 #: The paper's Table 2 (healthy) and Table 3 (δ = 0.5), RMS in SI units. Table 3 prints the
 #: faulty rear deflection as 0.2461 (ten times every other value; probably 0.0246): kept as printed.
@@ -146,6 +147,11 @@ class _Progress:
 
 
 def paper(args: argparse.Namespace) -> int:
+    with get_executor(args.executor, address=args.ray_address) as ex:
+        return _paper(args, ex)
+
+
+def _paper(args: argparse.Namespace, ex: Any) -> int:
     t0 = time.perf_counter()
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
@@ -158,7 +164,7 @@ def paper(args: argparse.Namespace) -> int:
     if args.retune:
         results = []
         for name in tuning.BASELINES:
-            r = tuning.tune(name, fixed=over)
+            r = tuning.tune(name, fixed=over, executor=ex)
             print(
                 f"retuned {name}: J = {r.objective:.4f} (smc {r.smc_objective:.4f}), {r.evaluated} "
                 f"candidates in {r.wall_s:.1f} s ({r.candidates_per_s:.0f}/s)"
@@ -179,7 +185,7 @@ def paper(args: argparse.Namespace) -> int:
     cp = args.control_period
     n_runs = len(seeds) * 6 + (0 if args.no_figures else 6)
     progress = _Progress(n_runs, enabled=not args.no_progress)
-    kw = {"seeds": seeds, "control_period": cp, "progress": progress}
+    kw = {"seeds": seeds, "control_period": cp, "progress": progress, "executor": ex}
     t2 = ev.evaluate({"SMC": smc, "GASMC": gasmc, "FRSMC": frsmc}, healthy, baseline="SMC", **kw)
     f3 = ev.evaluate({"Fault": smc, "PSFTC": psftc, "FRFTC": frftc}, fault, **kw)
     t3 = ev.merge(
@@ -278,7 +284,21 @@ def benchmark_cmd(args: argparse.Namespace) -> int:
     if agents not in ("all", "none"):
         agents = _csv_list(agents)
     policies = None if args.policies is None else _csv_list(args.policies)
-    result = benchmark.run(
+    with get_executor(args.executor, address=args.ray_address) as ex:
+        result = _benchmark_run(benchmark, args, suites, agents, policies, ex)
+    benchmark.write(result, args.out, figures=not args.no_figures)
+    print(result.main_tables())
+    print(
+        f"wrote {args.out}/ (benchmark.csv, summary.md, tables{'' if args.no_figures else ', figures'}) "
+        f"in {time.perf_counter() - t0:.1f} s ({args.executor} executor)"
+    )
+    return 0
+
+
+def _benchmark_run(
+    benchmark: Any, args: argparse.Namespace, suites: Any, agents: Any, policies: Any, ex: Any
+):
+    return benchmark.run(
         suites,
         periods=args.periods,
         seeds=None if args.seeds is None else list(range(args.seeds)),
@@ -289,14 +309,8 @@ def benchmark_cmd(args: argparse.Namespace) -> int:
         cache_dir=args.out,
         series=not args.no_figures,
         progress=not args.no_progress,
+        executor=ex,
     )
-    benchmark.write(result, args.out, figures=not args.no_figures)
-    print(result.main_tables())
-    print(
-        f"wrote {args.out}/ (benchmark.csv, summary.md, tables{'' if args.no_figures else ', figures'}) "
-        f"in {time.perf_counter() - t0:.1f} s"
-    )
-    return 0
 
 
 #: ``--algo`` choices (halfcar_gym.training.ALGOS; repeated so that --help needs no import).
@@ -351,6 +365,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     )
     p.add_argument("--no-figures", action="store_true", help="tables only")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    add_executor_args(p)
     e = sub.add_parser("evaluate", help="controllers on a scenario suite: mean ± 95 %% CI table")
     e.add_argument("--suite", required=True, help=f"one of {scenarios.list()} or a .toml path")
     e.add_argument(
@@ -406,6 +421,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     )
     b.add_argument("--no-figures", action="store_true", help="tables and CSV only")
     b.add_argument("--no-progress", action="store_true", help="no progress bar")
+    add_executor_args(b)
     t = sub.add_parser(
         "train",
         help="train a stable-baselines3 agent on the benchmark env (needs the rl extra)",

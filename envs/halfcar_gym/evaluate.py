@@ -673,6 +673,7 @@ def evaluate(
     env_overrides: Mapping[str, Any] | None = None,
     workers: int | None = None,
     progress: Callable[[int], None] | None = None,
+    executor: Any = None,
 ) -> Table:
     """Run every policy on every scenario of ``suite`` and every seed; see the module docstring.
 
@@ -690,6 +691,8 @@ def evaluate(
             on top of the policy's ``env_kwargs``; see :func:`env_settings`.
         workers: threads for ``simulate`` (default: all cores).
         progress: called with the number of runs just finished (e.g. a tqdm ``update``).
+        executor: where the tasks (one per policy × scenario) run: ``"local"`` (default), ``"ray"``
+            or an :class:`~halfcar_gym.executor.Executor`; the numbers are the same on every one.
     """
     if isinstance(suite, str):
         suite = load(suite)
@@ -708,31 +711,69 @@ def evaluate(
     resolved = [(k, resolve(p)) for k, p in items]
     seed_list = None if seeds is None else [int(s) for s in seeds]
 
-    runs: list[dict[str, Any]] = []
-    for label, pol in resolved:
-        if isinstance(pol, NamedController):
-            jobs = [(sc, pol, s) for sc in scenarios for s in (seed_list or sc.seeds)]
-            results = run_named(jobs, duration=duration, control_period=control_period, workers=workers)
-            for (sc, _, s), m in zip(jobs, results, strict=True):
-                runs.append({"policy": label, "scenario": sc.name, "seed": s, **m})
-            if progress:
-                progress(len(jobs))
-        else:
-            env_jobs = [(sc, seed_list or list(sc.seeds)) for sc in scenarios]
-            results = run_env(
-                pol,
-                env_jobs,
-                control_period=env_control_period,
-                duration=duration,
-                env_overrides=env_overrides,
-            )
-            for (sc, ss), ms in zip(env_jobs, results, strict=True):
-                for s, m in zip(ss, ms, strict=True):
-                    runs.append({"policy": label, "scenario": sc.name, "seed": s, **m})
-            if progress:
-                progress(sum(len(ss) for _, ss in env_jobs))
+    from .executor import get_executor
+
+    own = not hasattr(executor, "map")
+    ex = get_executor(executor)
+    threads = workers if ex.threads_per_task is None else ex.threads_per_task
+    tasks = [
+        _EvalTask(label, pol, sc, seed_list or [int(s) for s in sc.seeds], duration, control_period,
+                  env_control_period, None if env_overrides is None else dict(env_overrides), threads)
+        for label, pol in resolved
+        for sc in scenarios
+    ]  # fmt: skip
+    sizes = {len(t.seeds) for t in tasks}
+    per_task = sizes.pop() if len(sizes) == 1 else None
+    try:
+        done = ex.map(
+            _run_eval_task,
+            tasks,
+            progress=None if progress is None or per_task is None else (lambda k: progress(k * per_task)),
+        )
+    finally:
+        if own:
+            ex.close()
+    if progress is not None and per_task is None:
+        progress(sum(len(t.seeds) for t in tasks))
+    runs = [r for rs in done for r in rs]
     rows = _aggregate(runs, labels, [sc.name for sc in scenarios], suite_name, baseline)
     return Table(rows=rows, runs=runs, policies=labels, baseline=baseline)
+
+
+@dataclass
+class _EvalTask:
+    """One :func:`evaluate` task: policy ``label`` on ``scenario`` over ``seeds``."""
+
+    label: str
+    policy: Any
+    scenario: Scenario
+    seeds: list[int]
+    duration: float | None
+    control_period: float | None
+    env_control_period: float
+    env_overrides: dict[str, Any] | None
+    threads: int | None
+
+
+def _run_eval_task(t: _EvalTask) -> list[dict[str, Any]]:
+    if isinstance(t.policy, NamedController):
+        jobs = [(t.scenario, t.policy, s) for s in t.seeds]
+        results = run_named(jobs, duration=t.duration, control_period=t.control_period, workers=t.threads)
+    else:
+        over = t.env_overrides
+        if t.threads is not None:
+            over = {**(over or {}), "num_threads": t.threads}
+        results = run_env(
+            t.policy,
+            [(t.scenario, t.seeds)],
+            control_period=t.env_control_period,
+            duration=t.duration,
+            env_overrides=over,
+        )[0]
+    return [
+        {"policy": t.label, "scenario": t.scenario.name, "seed": s, **m}
+        for s, m in zip(t.seeds, results, strict=True)
+    ]
 
 
 def _aggregate(

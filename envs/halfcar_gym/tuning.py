@@ -37,6 +37,7 @@ from typing import Any
 import numpy as np
 
 from ._core import INDICATORS, Fault, Road
+from .executor import add_executor_args, chunks, get_executor
 
 if sys.version_info >= (3, 11):
     import tomllib
@@ -110,6 +111,7 @@ class Objective:
     variables: Sequence[str] = VARIABLES
     fixed: Mapping[str, Any] = field(default_factory=dict)
     evaluated: int = 0
+    executor: Any = None
 
     def __post_init__(self) -> None:
         from .evaluate import NamedController, run_named
@@ -146,15 +148,36 @@ class Objective:
 
     def __call__(self, X: np.ndarray) -> np.ndarray:
         X = np.atleast_2d(np.asarray(X, dtype=float))
-        jobs = [
-            (self.scenario, self._nc("smc", {**self.fixed, **to_params(x, self.variables)}), s)
-            for x in X
-            for s in self.seeds
-        ]
-        res = self._run(jobs, workers=self.workers)
+        ex = self.executor
+        if ex is None or ex.workers <= 1:
+            res = _run_candidates(
+                (self.scenario, dict(self.fixed), tuple(self.variables), X, list(self.seeds), self.workers)
+            )
+        else:
+            # One chunk of candidates per worker; each car's run is independent of its batch, so
+            # the numbers do not depend on the chunking.
+            threads = ex.threads_per_task
+            tasks = [
+                (self.scenario, dict(self.fixed), tuple(self.variables), X[idx], list(self.seeds), threads)
+                for idx in chunks(range(len(X)), ex.workers)
+            ]
+            res = [m for part in ex.map(_run_candidates, tasks) for m in part]
         k = len(self.seeds)
         self.evaluated += len(X)
         return np.array([self.score(res[i * k : (i + 1) * k]) for i in range(len(X))])
+
+
+def _run_candidates(
+    task: tuple[Any, dict[str, Any], tuple[str, ...], np.ndarray, list[int], int | None],
+) -> list:
+    """Per-(candidate, seed) metrics of ``smc`` candidates ``X`` (rows of the tuned variables)."""
+    from .evaluate import NamedController, run_named
+
+    scenario, fixed, variables, X, seeds, workers = task
+    jobs = [
+        (scenario, NamedController("smc", {**fixed, **to_params(x, variables)}), s) for x in X for s in seeds
+    ]
+    return run_named(jobs, workers=workers)
 
 
 def objective(name: str, **kwargs: Any) -> Objective:
@@ -187,21 +210,20 @@ def tune(
     workers: int | None = None,
     variables: Sequence[str] = VARIABLES,
     fixed: Mapping[str, Any] | None = None,
+    executor: Any = None,
 ) -> TuneResult:
     """Tune baseline ``name`` (``gasmc``: pymoo GA, healthy; ``psftc``: pymoo PSO, δ = 0.5).
 
     The default ``smc`` parameters are injected into the initial population, so the result is
     never worse than plain SMC on the objective. ``fixed``: ``smc`` parameters held at the given
-    values (e.g. ``{"damper_cancel": 1.0}``), included in the result's ``params``.
+    values (e.g. ``{"damper_cancel": 1.0}``), included in the result's ``params``. ``executor``
+    (``"local"``, ``"ray"`` or an :class:`~halfcar_gym.executor.Executor`): where each
+    generation's population runs, in one chunk per worker; the result does not depend on it.
     Needs pymoo (``pip install halfcar-gym[bench]``)."""
     try:
-        from pymoo.algorithms.soo.nonconvex.ga import GA
-        from pymoo.algorithms.soo.nonconvex.pso import PSO
-        from pymoo.core.problem import Problem
-        from pymoo.optimize import minimize
+        import pymoo  # noqa: F401
     except ImportError as e:  # pragma: no cover - depends on the extra
         raise ImportError("tuning needs pymoo: pip install 'halfcar-gym[bench]'") from e
-    from ._core import controller_defaults
 
     algo_name, _ = BASELINES[name] if name in BASELINES else (None, None)
     if algo_name is None:
@@ -212,7 +234,41 @@ def tune(
     if unknown:
         raise ValueError(f"variables {unknown}: expected some of {list(bounds)}")
     fixed = dict(fixed or {})
-    obj = objective(name, seeds=seeds, duration=duration, workers=workers, variables=variables, fixed=fixed)
+    own = not hasattr(executor, "map")
+    ex = get_executor(executor)
+    try:
+        return _tune(
+            name, algo_name, pop_size, generations, seeds, duration, seed, workers, variables, fixed, ex
+        )
+    finally:
+        if own:
+            ex.close()
+
+
+def _tune(
+    name: str,
+    algo_name: str,
+    pop_size: int,
+    generations: int,
+    seeds: Sequence[int],
+    duration: float,
+    seed: int,
+    workers: int | None,
+    variables: tuple[str, ...],
+    fixed: dict[str, Any],
+    ex: Any,
+) -> TuneResult:
+    from pymoo.algorithms.soo.nonconvex.ga import GA
+    from pymoo.algorithms.soo.nonconvex.pso import PSO
+    from pymoo.core.problem import Problem
+    from pymoo.optimize import minimize
+
+    from ._core import controller_defaults
+
+    bounds = {**BOUNDS, **EXTRA_BOUNDS}
+    obj = objective(
+        name, seeds=seeds, duration=duration, workers=workers, variables=variables, fixed=fixed, executor=ex
+    )
     lo = np.array([bounds[v][0] for v in variables])
     hi = np.array([bounds[v][1] for v in variables])
 
@@ -276,7 +332,8 @@ def write_baselines(results: Sequence[TuneResult], path: Any = None) -> str:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    """``python -m halfcar_gym.tuning [--pop N] [--gens N] [--out PATH]``: retune both baselines."""
+    """``python -m halfcar_gym.tuning [--pop N] [--gens N] [--out PATH] [--executor local|ray]``:
+    retune both baselines."""
     import argparse
     from pathlib import Path
 
@@ -285,16 +342,21 @@ def main(argv: Sequence[str] | None = None) -> int:
     ap.add_argument("--gens", type=int, default=25)
     ap.add_argument("--out", default=str(Path(str(_data_path()))))
     ap.add_argument("--damper-cancel", action="store_true", help="also tune damper_cancel in [0, 1]")
+    add_executor_args(ap)
     args = ap.parse_args(argv)
     variables = VARIABLES + (("damper_cancel",) if args.damper_cancel else ())
     results = []
-    for name in BASELINES:
-        r = tune(name, pop_size=args.pop, generations=args.gens, variables=variables)
+    with get_executor(args.executor, address=args.ray_address) as ex:
+        results = [
+            tune(name, pop_size=args.pop, generations=args.gens, variables=variables, executor=ex)
+            for name in BASELINES
+        ]
+    for r in results:
+        name = r.name
         print(
             f"{name}: J = {r.objective:.4f} (smc {r.smc_objective:.4f}), {r.evaluated} candidates in "
             f"{r.wall_s:.1f} s = {r.candidates_per_s:.0f}/s, params {r.params}"
         )
-        results.append(r)
     write_baselines(results, args.out)
     print(f"wrote {args.out}")
     return 0

@@ -5,6 +5,7 @@ import numpy as np
 import pytest
 
 import halfcar_gym as hg
+from halfcar_gym.envs import HalfCarEnv
 
 ENV_ID = "halfcar_gym/HalfCar-v0"
 
@@ -51,7 +52,6 @@ def test_bad_single_actions_name_car_0(bad):
         ({"action_mode": "torque"}, "action_mode"),
         ({"control_period": -0.01}, "control_period"),
         ({"control_period": 0.0105}, "control_period"),
-        ({"max_episode_steps": 0}, "max_episode_steps"),
         ({"reward_weights": {"comfort": 1.0}}, "reward_weights"),
         ({"reward_weights": {"body_acc": -1.0}}, "body_acc"),
         ({"params": {"body_mass": -5.0}}, "body_mass"),
@@ -74,12 +74,21 @@ def test_bad_kwargs_raise_value_error_naming_the_field(kwargs, field):
 
 @pytest.mark.parametrize(
     ("kwargs", "field"),
-    [({"max_episode_steps": 1.5}, "max_episode_steps"), ({"render_mode": "human"}, "render_mode")],
+    [
+        ({"max_episode_steps": 0}, "max_episode_steps"),
+        ({"max_episode_steps": 1.5}, "max_episode_steps"),
+        ({"render_mode": "human"}, "render_mode"),
+    ],
 )
 def test_bad_vector_kwargs(kwargs, field):
-    # gymnasium.make handles these two itself (TimeLimit, HumanRendering) before the env sees them.
+    # gymnasium.make handles these itself (TimeLimit, HumanRendering) before the env sees them, and
+    # how it fails depends on the gymnasium release (an AssertionError in 1.2); the env itself and
+    # the native vector env raise ValueError naming the field.
     with pytest.raises(ValueError, match=field):
         gym.make_vec(ENV_ID, num_envs=2, **kwargs)
+    if kwargs != {"render_mode": "human"}:
+        with pytest.raises(ValueError, match=field):
+            HalfCarEnv(**kwargs)
 
 
 def test_bad_num_envs_threads_and_options():

@@ -18,6 +18,7 @@ three; ``agents/ship.py`` copies a run here). Loading needs stable-baselines3 (t
 from __future__ import annotations
 
 import builtins
+import io
 import json
 import pickle
 from importlib import resources
@@ -60,12 +61,22 @@ class Agent:
         meta_path = path / "meta.json"
         if not meta_path.is_file() or not (path / "model.zip").is_file():
             raise ValueError(f"agent {str(path)!r}: expected a folder with model.zip and meta.json")
+        norm_path = path / "vecnormalize.pkl"
+        self._load(
+            path,
+            json.loads(meta_path.read_text()),
+            (path / "model.zip").read_bytes(),
+            norm_path.read_bytes() if norm_path.is_file() else None,
+        )
+
+    def _load(self, path: Path, meta: dict[str, Any], model_zip: bytes, norm: bytes | None) -> None:
         self.path = path
         self.name = path.name
-        self.meta: dict[str, Any] = json.loads(meta_path.read_text())
-        self.env_id: str = self.meta["env_id"]
-        self.action_mode: str = self.meta["action_mode"]
-        algo = self.meta["algo"]
+        self.meta = meta
+        self.env_id: str = meta["env_id"]
+        self.action_mode: str = meta["action_mode"]
+        self._files = (model_zip, norm)
+        algo = meta["algo"]
         from stable_baselines3 import PPO, SAC, TD3
 
         classes: dict[str, Any] = {"ppo": PPO, "sac": SAC, "td3": TD3}
@@ -75,14 +86,18 @@ class Agent:
             classes["tqc"] = TQC
         if algo not in classes:
             raise ValueError(f"agent {self.name!r}: unknown algo {algo!r} in meta.json")
-        self.model = classes[algo].load(str(path / "model.zip"), device="cpu")
-        self._norm = None
-        norm_path = path / "vecnormalize.pkl"
-        if norm_path.is_file():
-            with open(norm_path, "rb") as f:  # our own package data
-                self._norm = pickle.load(f)
+        self.model = classes[algo].load(io.BytesIO(model_zip), device="cpu")
+        # Our own package data or a training run's output.
+        self._norm = None if norm is None else pickle.loads(norm)
         expected = self.model.observation_space.shape
         self._obs_dim = int(expected[0]) if expected else 0
+
+    def __getstate__(self) -> dict[str, Any]:
+        # The files' bytes, so that a copy (a Ray task on another node) needs no shared folder.
+        return {"path": str(self.path), "meta": self.meta, "files": self._files}
+
+    def __setstate__(self, state: dict[str, Any]) -> None:
+        self._load(Path(state["path"]), state["meta"], *state["files"])
 
     @property
     def env_kwargs(self) -> dict[str, Any]:
