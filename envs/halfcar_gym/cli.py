@@ -344,6 +344,33 @@ def train_cmd(args: argparse.Namespace, argv: Sequence[str] | None) -> int:
     return 0
 
 
+def sweep_cmd(args: argparse.Namespace) -> int:
+    from . import sweep
+
+    try:
+        seeds = [int(x) for x in _csv_list(args.seeds)]
+    except ValueError:
+        raise ValueError(f"--seeds {args.seeds!r}: expected comma-separated integers >= 0") from None
+    result = sweep.sweep(
+        _csv_list(args.algos),
+        _csv_list(args.action_modes),
+        _csv_list(args.faults),
+        seeds,
+        out=args.out,
+        timesteps=args.timesteps,
+        cpus_per_trial=args.cpus_per_trial,
+        max_concurrent=args.max_concurrent,
+        address=args.ray_address,
+        benchmark=not args.no_benchmark,
+        benchmark_quick=not args.full_benchmark,
+    )
+    print(sweep.table(result))
+    if result.benchmark is not None:
+        print(result.benchmark.main_tables())
+    print(f"wrote {result.out}/ in {result.wall_s:.1f} s")
+    return 0
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     ap = argparse.ArgumentParser(
         prog="halfcar-gym", description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
@@ -469,6 +496,30 @@ def main(argv: Sequence[str] | None = None) -> int:
         help="force mode: learn a residual on this reference controller (e.g. lqr; env residual_on)",
     )
     t.add_argument("--no-progress", action="store_true", help="no progress bar")
+    w = sub.add_parser(
+        "sweep",
+        help="a Ray Tune sweep: algorithm x action mode x curriculum x seed, scored by the benchmark",
+        description="Train one agent per grid point with the train command's recipe (Ray Tune trials), "
+        "score each on held-out cars, then benchmark them all against the references. Writes "
+        "sweep.csv, the benchmark's tables and Tune's experiment folder to --out. Needs the ray extra.",
+    )
+    w.add_argument(
+        "--algos", default="ppo", help=f"comma-separated, of {', '.join(TRAIN_ALGOS)} (default ppo)"
+    )
+    w.add_argument("--action-modes", default="force", help="comma-separated: force, gain (default force)")
+    w.add_argument(
+        "--faults", default="none,curriculum", help="comma-separated: none, curriculum (default both)"
+    )
+    w.add_argument("--seeds", default="0", help="comma-separated training seeds (default 0)")
+    w.add_argument("--timesteps", type=int, default=None, help="env steps per trial (default: the YAML's)")
+    w.add_argument("--out", default="sweep-results", help="output directory (default sweep-results)")
+    w.add_argument("--cpus-per-trial", type=int, default=1, help="CPUs each trial reserves (default 1)")
+    w.add_argument("--max-concurrent", type=int, default=0, help="trials at once (default: as CPUs allow)")
+    w.add_argument("--full-benchmark", action="store_true", help="the full benchmark afterwards, not --quick")
+    w.add_argument("--no-benchmark", action="store_true", help="skip the benchmark of the trained agents")
+    w.add_argument(
+        "--ray-address", default=None, help="a running Ray cluster (default $RAY_ADDRESS or a local Ray)"
+    )
     args = ap.parse_args(argv)
     if getattr(args, "seeds", None) is not None and args.seeds < 1:
         ap.error(f"--seeds {args.seeds}: expected >= 1")
@@ -476,7 +527,10 @@ def main(argv: Sequence[str] | None = None) -> int:
         ap.error(f"--duration {args.duration}: expected > 0")
     if args.cmd == "train" and args.timesteps is not None and args.timesteps < 1:
         ap.error(f"--timesteps {args.timesteps}: expected >= 1")
+    if args.cmd == "sweep" and args.timesteps is not None and args.timesteps < 1:
+        ap.error(f"--timesteps {args.timesteps}: expected >= 1")
     commands = {
+        "sweep": lambda: sweep_cmd(args),
         "paper": lambda: paper(args),
         "evaluate": lambda: evaluate_cmd(args),
         "benchmark": lambda: benchmark_cmd(args),
