@@ -46,6 +46,21 @@ def test_chunks_and_executor_names():
         RayExecutor(threads_per_task=0)
 
 
+def test_rllib_runner_seeds_are_disjoint_blocks_of_cars():
+    from halfcar_gym import rllib
+    from halfcar_gym.envs import HalfCarEnv
+
+    env = rllib.env_creator({"num_envs": 4, "seed": 2})
+    assert env.car_seed(2) == 3_000_000 and env.car_seed(2 + 3) == 3_000_000 + 3 * 4  # runners 0, 3
+    assert env.car_seed(2 + 1_000_000 + 1) == 500_000 + 4  # evaluation runner 1
+    env.reset(seed=2 + 1)
+    seeds = [int(r.bit_generator.seed_seq.entropy) for r in env.unwrapped._engine.car_rngs]
+    assert seeds == [3_000_004, 3_000_005, 3_000_006, 3_000_007]
+    env.close()
+    single = rllib.env_creator({"seed": 0, "action_mode": "gain"})
+    assert isinstance(single, HalfCarEnv) and single.action_space.shape == (2,)
+
+
 def _csv(path):
     with open(path, newline="") as f:
         return list(csv.DictReader(f))
