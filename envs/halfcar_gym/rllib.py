@@ -229,8 +229,9 @@ def sac_config(
 
 
 class RLlibPolicy:
-    """A trained RLlib algorithm (or its module and observation filter) with SB3's ``predict``:
-    raw env observations in, actions in [-1, 1] out (deterministic: the Gaussian's mean)."""
+    """A trained RLlib algorithm with SB3's ``predict``: raw env observations in (normalised with
+    the algorithm's ``MeanStdFilter``), actions in [-1, 1] out (deterministic: the mode of the
+    module's action distribution, as RLlib's evaluation does)."""
 
     def __init__(self, algo: Any) -> None:
         self.module = algo.get_module()
@@ -255,12 +256,13 @@ class RLlibPolicy:
             obs = np.asarray(self._filter(obs, update=False), dtype=np.float32)
         with torch.no_grad():
             out = self.module.forward_inference({"obs": torch.from_numpy(obs)})
-        dist = out["action_dist_inputs"].numpy()
-        mean = dist[:, : dist.shape[1] // 2]
-        if not deterministic:
-            std = np.exp(dist[:, dist.shape[1] // 2 :])
-            mean = mean + std * np.random.default_rng().standard_normal(mean.shape)
-        return np.clip(mean, -1.0, 1.0).astype(np.float32), state
+            # The module's own distribution: a Gaussian for PPO, a tanh-squashed one for SAC.
+            dist = self.module.get_inference_action_dist_cls().from_logits(out["action_dist_inputs"])
+            if deterministic:
+                dist = dist.to_deterministic()
+            actions = dist.sample().numpy()
+        # The action space is [-1, 1]², where RLlib's action normalisation is the identity.
+        return np.clip(actions, -1.0, 1.0).astype(np.float32), state
 
 
 def evaluate_against_references(

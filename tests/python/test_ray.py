@@ -148,6 +148,28 @@ def test_rllib_iteration_samples_the_native_vector_env(local_ray):
         rllib.ppo_config(action_mode="torque")
 
 
+def test_rllib_sac_trains_and_predicts(local_ray):
+    from halfcar_gym import rllib
+
+    config = (
+        rllib.sac_config(num_env_runners=1, num_envs_per_env_runner=4, action_mode="gain")
+        .env_runners(rollout_fragment_length=8)
+        .training(num_steps_sampled_before_learning_starts=32)
+    )
+    algo = config.build_algo()
+    try:
+        for _ in range(2):
+            result = algo.train()
+        assert result["env_runners"]["num_env_steps_sampled_lifetime"] >= 64
+        policy = rllib.RLlibPolicy(algo)
+        obs = np.random.default_rng(0).normal(size=(5, policy.module.observation_space.shape[0]))
+        a, _ = policy.predict(obs)
+        b, _ = policy.predict(obs)
+        assert a.shape == (5, 2) and np.all(np.abs(a) <= 1) and np.array_equal(a, b)
+    finally:
+        algo.stop()
+
+
 def test_tune_sweep_of_two_tiny_trials(local_ray, tmp_path):
     from halfcar_gym import sweep
 
