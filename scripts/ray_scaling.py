@@ -70,7 +70,7 @@ def benchmark(args: argparse.Namespace) -> dict:
     return res
 
 
-def _rllib(runners: int, iterations: int) -> dict:
+def _rllib(runners: int, iterations: int, normalize_obs: bool = True) -> dict:
     import ray
     import torch
 
@@ -79,9 +79,9 @@ def _rllib(runners: int, iterations: int) -> dict:
     torch.set_num_threads(1)  # the learner runs in this process; Ray's workers get 1 thread each
     ray.init(num_cpus=2, include_dashboard=False, logging_level="ERROR")
     try:
-        config = rllib.ppo_config(num_env_runners=runners, num_envs_per_env_runner=32).env_runners(
-            rollout_fragment_length=8192 // (32 * max(runners, 1))
-        )
+        config = rllib.ppo_config(
+            num_env_runners=runners, num_envs_per_env_runner=32, normalize_obs=normalize_obs
+        ).env_runners(rollout_fragment_length=8192 // (32 * max(runners, 1)))
         algo = config.build_algo()
         algo.train()  # warm-up: runner start, first reset, compilation of the learner's update
         steps = sample_s = total = 0.0
@@ -144,6 +144,8 @@ def rllib_cmd(args: argparse.Namespace) -> dict:
         "sb3": _sb3(args.iterations),
         "rllib_1_runner": _rllib(1, args.iterations),
         "rllib_2_runners": _rllib(2, args.iterations),
+        "rllib_1_runner_no_obs_filter": _rllib(1, args.iterations, normalize_obs=False),
+        "rllib_0_runners_sampling_in_driver": _rllib(0, args.iterations),
     }
     print("| trainer | env steps/s sampling | env steps/s whole iteration |\n|---|---:|---:|")
     for k, v in res.items():

@@ -717,6 +717,11 @@ class _Task:
     suite: SuiteRun
     threads: int | None = None
 
+    @property
+    def steps(self) -> float:
+        """Car control periods the task runs (its cost, for scheduling)."""
+        return len(self.suite.scenarios) * len(self.suite.seeds) * self.suite.duration / self.period
+
 
 def _run_task(t: _Task) -> list[dict[str, Any]] | str:
     """The task's per-run rows, or why an agent could not run (a baseline's error is raised)."""
@@ -863,7 +868,13 @@ def _run(
             tasks += [_Task(e, p, sr, ex.threads_per_task) for sr in runs_on]
     bar = _progress(len(tasks), progress)
     try:
-        outcomes = ex.map(_run_task, tasks, progress=None if bar is None else bar.update)
+        # Longest first (control periods × cars), so that parallel workers finish together; the
+        # outcomes go back to the tasks' order, so the results do not depend on it.
+        order = sorted(range(len(tasks)), key=lambda i: -tasks[i].steps)
+        done = ex.map(_run_task, [tasks[i] for i in order], progress=None if bar is None else bar.update)
+        outcomes: list[Any] = [None] * len(tasks)
+        for i, out in zip(order, done, strict=True):
+            outcomes[i] = out
     finally:
         if bar is not None:
             bar.close()
