@@ -94,14 +94,14 @@ def register() -> str:
 
 def _base_config(
     config: Any,
-    *,
     num_env_runners: int,
     num_envs_per_env_runner: int,
-    seed: int,
-    normalize_obs: bool,
-    references: Sequence[str],
-    evaluation_interval: int,
-    env_kwargs: Mapping[str, Any],
+    *,
+    seed: int = 0,
+    normalize_obs: bool = True,
+    references: Sequence[str] = (),
+    evaluation_interval: int = 10,
+    **env_kwargs: Any,
 ) -> Any:
     if num_env_runners < 0:
         raise ValueError(f"num_env_runners = {num_env_runners}: expected >= 0")
@@ -139,16 +139,7 @@ def _base_config(
     return config
 
 
-def ppo_config(
-    *,
-    num_env_runners: int = 1,
-    num_envs_per_env_runner: int = 32,
-    seed: int = 0,
-    normalize_obs: bool = True,
-    references: Sequence[str] = (),
-    evaluation_interval: int = 10,
-    **env_kwargs: Any,
-) -> Any:
+def ppo_config(*, num_env_runners: int = 1, num_envs_per_env_runner: int = 32, **kwargs: Any) -> Any:
     """An RLlib ``PPOConfig`` on the native vector env (new API stack) with the settings of
     ``agents/hyperparams/ppo.yml`` that carry over: γ 0.99, λ 0.95, clip 0.2, lr 3e-4 (constant,
     not SB3's linear decay), 10 epochs over 8192-step batches (32 cars × 256 steps) in
@@ -159,12 +150,13 @@ def ppo_config(
     Args:
         num_env_runners: remote EnvRunners (0: sample in the driver).
         num_envs_per_env_runner: cars per runner, all stepped in one native call.
-        seed: run seed (RLlib's and the cars', see the module docstring).
-        normalize_obs: a ``MeanStdFilter`` connector (SB3's VecNormalize of observations).
-        references: reference policies (``passive``, ``lqr``, ``rbf_fosmc_ftc``, ...) to score
-            the module against on held-out cars every ``evaluation_interval`` iterations
-            (:class:`ReferenceEvaluation`, ``result[EVAL_KEY]``); empty: no evaluation.
-        env_kwargs: env kwargs on top of the benchmark's (``action_mode``, ``faults``, ...).
+        kwargs: ``seed=0``, the run seed (RLlib's and the cars', see the module docstring);
+            ``normalize_obs=True``, a ``MeanStdFilter`` connector (SB3's VecNormalize of
+            observations); ``references=()``, reference policies (``passive``, ``lqr``,
+            ``rbf_fosmc_ftc``, ...) to score the module against on held-out cars every
+            ``evaluation_interval=10`` iterations (:class:`ReferenceEvaluation`,
+            ``result[EVAL_KEY]``). Every other keyword is an env kwarg on top of the
+            benchmark's (``action_mode``, ``faults``, ``observe``, ...).
     """
     from ray.rllib.algorithms.ppo import PPOConfig
     from ray.rllib.core.rl_module.default_model_config import DefaultModelConfig
@@ -189,43 +181,16 @@ def ppo_config(
             )
         )
     )
-    return _base_config(
-        config,
-        num_env_runners=num_env_runners,
-        num_envs_per_env_runner=num_envs_per_env_runner,
-        seed=seed,
-        normalize_obs=normalize_obs,
-        references=references,
-        evaluation_interval=evaluation_interval,
-        env_kwargs=env_kwargs,
-    )
+    return _base_config(config, num_env_runners, num_envs_per_env_runner, **kwargs)
 
 
-def sac_config(
-    *,
-    num_env_runners: int = 1,
-    num_envs_per_env_runner: int = 8,
-    seed: int = 0,
-    normalize_obs: bool = True,
-    references: Sequence[str] = (),
-    evaluation_interval: int = 10,
-    **env_kwargs: Any,
-) -> Any:
+def sac_config(*, num_env_runners: int = 1, num_envs_per_env_runner: int = 8, **kwargs: Any) -> Any:
     """An RLlib ``SACConfig`` on the native vector env; arguments as :func:`ppo_config`. (SB3's
     SAC did not learn on this env in our tries, docs/results.md; this is the same starting point.)"""
     from ray.rllib.algorithms.sac import SACConfig
 
     config = SACConfig().training(gamma=0.99, actor_lr=3e-4, critic_lr=3e-4, train_batch_size_per_learner=256)
-    return _base_config(
-        config,
-        num_env_runners=num_env_runners,
-        num_envs_per_env_runner=num_envs_per_env_runner,
-        seed=seed,
-        normalize_obs=normalize_obs,
-        references=references,
-        evaluation_interval=evaluation_interval,
-        env_kwargs=env_kwargs,
-    )
+    return _base_config(config, num_env_runners, num_envs_per_env_runner, **kwargs)
 
 
 class RLlibPolicy:
