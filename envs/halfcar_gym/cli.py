@@ -348,9 +348,9 @@ def sweep_cmd(args: argparse.Namespace) -> int:
     from . import sweep
 
     try:
-        seeds = [int(x) for x in _csv_list(args.seeds)]
+        seeds = [int(x) for x in _csv_list(args.train_seeds)]
     except ValueError:
-        raise ValueError(f"--seeds {args.seeds!r}: expected comma-separated integers >= 0") from None
+        raise ValueError(f"--seeds {args.train_seeds!r}: expected comma-separated integers >= 0") from None
     result = sweep.sweep(
         _csv_list(args.algos),
         _csv_list(args.action_modes),
@@ -510,7 +510,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     w.add_argument(
         "--faults", default="none,curriculum", help="comma-separated: none, curriculum (default both)"
     )
-    w.add_argument("--seeds", default="0", help="comma-separated training seeds (default 0)")
+    w.add_argument(
+        "--seeds", dest="train_seeds", default="0", help="comma-separated training seeds (default 0)"
+    )
     w.add_argument("--timesteps", type=int, default=None, help="env steps per trial (default: the YAML's)")
     w.add_argument("--out", default="sweep-results", help="output directory (default sweep-results)")
     w.add_argument("--cpus-per-trial", type=int, default=1, help="CPUs each trial reserves (default 1)")

@@ -188,3 +188,13 @@ def test_tune_sweep_of_two_tiny_trials(local_ray, tmp_path):
     assert {"passive", "ppo-force-none-s0", "ppo-force-curriculum-s0"} <= labels
     with pytest.raises(ValueError, match="faults"):
         sweep.sweep(faults=["sometimes"], out=tmp_path / "x")
+
+
+def test_sweep_command_rejects_bad_input_before_starting_ray(capsys, tmp_path):
+    assert cli.main(["sweep", "--seeds", "0,x", "--out", str(tmp_path)]) == 2
+    assert "--seeds" in capsys.readouterr().err
+    assert cli.main(["sweep", "--algos", "dqn", "--out", str(tmp_path)]) == 2
+    assert "algos" in capsys.readouterr().err
+    with pytest.raises(SystemExit):
+        cli.main(["benchmark", "--executor", "dask"])
+    assert "invalid choice: 'dask'" in capsys.readouterr().err
