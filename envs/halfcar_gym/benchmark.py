@@ -73,7 +73,7 @@ from . import _registration
 from . import evaluate as ev
 from . import scenarios as _scenarios
 from ._core import CONTROLLER_NAMES, FAULT_KIND_NAMES, INDICATORS
-from .executor import Executor, LocalExecutor, get_executor
+from .executor import Executor, LocalExecutor, chunks, get_executor
 from .policies import ConstantGainPolicy, RbfGainScheduler, ReferencePolicy, SkyhookPolicy
 from .scenarios import Scenario, Suite
 
@@ -707,6 +707,16 @@ def _progress(total: int, enabled: bool):
     return tqdm(total=total, desc="halfcar-gym benchmark", unit="batch", file=sys.stderr)
 
 
+#: At most this many scenarios of a suite per task (random-faults' 24 make 3 tasks), so that a
+#: cluster has tasks of a few seconds to balance; every executor uses the same split.
+SCENARIOS_PER_TASK = 8
+
+
+def _task_parts(sr: SuiteRun) -> list[SuiteRun]:
+    n = -(-len(sr.scenarios) // SCENARIOS_PER_TASK)
+    return [replace(sr, scenarios=part) for part in chunks(sr.scenarios, n)]
+
+
 @dataclass
 class _Task:
     """One benchmark task: ``entry`` at control ``period`` on every scenario and seed of ``suite``,
@@ -790,7 +800,8 @@ def run(
         series: also record the body acceleration of one seed for the time-series figure.
         progress: a tqdm bar on stderr.
         executor: where the tasks (one per policy × period × suite, and one per point of the
-            constant-gain grid) run: ``"local"`` (default), ``"ray"`` or an
+            constant-gain grid; at most :data:`SCENARIOS_PER_TASK` scenarios each) run:
+            ``"local"`` (default), ``"ray"`` or an
             :class:`~halfcar_gym.executor.Executor`; the numbers are the same on every executor.
     """
     t0 = time.perf_counter()
@@ -865,7 +876,7 @@ def _run(
         if e.kind == "agent" and abs(e.period - p) > 1e-12:  # type: ignore[operator]
             not_run[(e.label, p)] = f"agent's control period is {e.period * 1e3:g} ms"  # type: ignore[operator]
         else:
-            tasks += [_Task(e, p, sr, ex.threads_per_task) for sr in runs_on]
+            tasks += [_Task(e, p, part, ex.threads_per_task) for sr in runs_on for part in _task_parts(sr)]
     bar = _progress(len(tasks), progress)
     try:
         # Longest first (control periods × cars), so that parallel workers finish together; the

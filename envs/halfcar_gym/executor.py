@@ -1,11 +1,12 @@
 """Where independent pieces of work run: in this process one after another (:class:`LocalExecutor`)
 or as Ray tasks on a local or remote Ray cluster (:class:`RayExecutor`).
 
-The benchmark (one task per policy × control period × suite), the paper's tables (one per policy ×
-scenario), the constant-gain grid (one per grid point) and the GA/PSO tuning (one per population
-chunk) split their work into the same tasks whatever the executor, and every task is seeded by
-what it runs (its scenarios and road seeds), not by the worker it lands on: the local and the Ray
-executor give the same numbers, bit for bit (``tests/python/test_ray.py``).
+The benchmark (one task per policy × control period × up to 8 scenarios of a suite), the paper's
+tables (one per policy × scenario), the constant-gain grid (one per grid point) and the GA/PSO
+tuning (one per population chunk) split their work into the same tasks whatever the executor,
+and every task is seeded by what it runs (its scenarios and road seeds), not by the worker it
+lands on: the local and the Ray executor give the same numbers, bit for bit
+(``tests/python/test_ray.py``).
 
 Ray is an optional extra (``pip install 'halfcar-gym[ray]'``); docs/scaling.md says how to run on
 one machine and on a cluster.
