@@ -41,6 +41,28 @@ pub struct StepRecord {
     pub effectiveness: [f64; 2],
 }
 
+/// What [`Car::begin_step`] hands to the integration and [`Car::finish_step`].
+#[derive(Debug, Clone, Copy, Default)]
+struct PlantStepStart {
+    /// Time at the start of the step, s.
+    t: f64,
+    /// Forces that reach the car during the step, N.
+    force: [f64; 2],
+    /// Road heights `[front, rear]` at the start and the end of the step, m.
+    start: [f64; 2],
+    end: [f64; 2],
+}
+
+impl PlantStepStart {
+    /// The road at the end of the step: its heights and the step's constant rate (m/s), for a
+    /// step of `dt` (s).
+    #[inline(always)]
+    fn road_end(&self, dt: f64) -> RoadInput {
+        let (start, end) = (self.start, self.end);
+        RoadInput { height: end, rate: [(end[0] - start[0]) / dt, (end[1] - start[1]) / dt] }
+    }
+}
+
 /// A car driving on a road with possibly faulty actuators.
 #[derive(Debug, Clone)]
 pub struct Car {
@@ -113,20 +135,65 @@ impl Car {
     /// Advance one plant step with commanded forces `command` (N, must be finite).
     #[inline]
     pub fn step(&mut self, command: [f64; 2]) -> &StepRecord {
+        let pre = self.begin_step(command);
+        self.state = plant::rk4_step(&self.params, &self.state, pre.start, pre.end, pre.force, self.dt);
+        let outputs = plant::outputs(&self.params, &self.state, &pre.road_end(self.dt), pre.force);
+        self.finish_step(command, pre, outputs)
+    }
+
+    /// [`Car::step`] of `L` cars in lock-step (car `l` under `commands[l]`), bit for bit what
+    /// `L` separate steps give: the integration and the outputs of the cars go lane by lane
+    /// ([`plant::rk4_step_lanes`], [`plant::outputs_lanes`]) so that their dependency chains
+    /// overlap. Each car's record is then in [`Car::last`].
+    #[inline(always)]
+    pub fn step_lanes<const L: usize>(cars: &mut [&mut Car; L], commands: [[f64; 2]; L]) {
+        let mut pre = [PlantStepStart::default(); L];
+        for (l, car) in cars.iter_mut().enumerate() {
+            pre[l] = car.begin_step(commands[l]);
+        }
+        let (mut params, mut x, mut dt) = ([&cars[0].params; L], [[0.0; STATE_DIM]; L], [0.0; L]);
+        for (l, car) in cars.iter().enumerate() {
+            (params[l], x[l], dt[l]) = (&car.params, car.state, car.dt);
+        }
+        let p = plant::LaneParams::gather(params);
+        let (mut start, mut end, mut force) = ([[0.0; 2]; L], [[0.0; 2]; L], [[0.0; 2]; L]);
+        let mut road = [RoadInput::default(); L];
+        for (l, s) in pre.iter().enumerate() {
+            (start[l], end[l], force[l], road[l]) = (s.start, s.end, s.force, s.road_end(dt[l]));
+        }
+        let next = plant::rk4_step_lanes(&p, &x, start, end, force, dt);
+        let outputs = plant::outputs_lanes(&p, &next, &road, force);
+        for (l, car) in cars.iter_mut().enumerate() {
+            car.state = next[l];
+            car.finish_step(commands[l], pre[l], outputs[l]);
+        }
+    }
+
+    /// The part of a plant step before the integration: actuator, faults, road advance.
+    #[inline(always)]
+    fn begin_step(&mut self, command: [f64; 2]) -> PlantStepStart {
         let p = &self.params;
         let t = self.time();
         let healthy = self.actuator.step(p, command, self.dt);
         let faults = self.fault.actuators();
-        let force: [f64; 2] =
-            std::array::from_fn(|i| self.fault_state[i].apply(&faults[i], t, healthy[i], p.force_limit));
+        let [front, rear] = &mut self.fault_state;
+        let force = [
+            front.apply(&faults[0], t, healthy[0], p.force_limit),
+            rear.apply(&faults[1], t, healthy[1], p.force_limit),
+        ];
         let start = self.road.heights();
         let end = self.road.advance();
-        self.state = plant::rk4_step(p, &self.state, start, end, force, self.dt);
+        PlantStepStart { t, force, start, end }
+    }
+
+    /// The part of a plant step after the integration (the new state is in place, `outputs`
+    /// computed from it): time, metrics and the step record.
+    #[inline(always)]
+    fn finish_step(&mut self, command: [f64; 2], pre: PlantStepStart, outputs: Outputs) -> &StepRecord {
+        let PlantStepStart { t, force, end, .. } = pre;
         self.steps += 1;
-        let road =
-            RoadInput { height: end, rate: [(end[0] - start[0]) / self.dt, (end[1] - start[1]) / self.dt] };
-        let outputs = plant::outputs(p, &self.state, &road, force);
-        self.metrics.record(&outputs, force, p.travel_limit, self.static_load);
+        self.metrics.record(&outputs, force, self.params.travel_limit, self.static_load);
+        let faults = self.fault.actuators();
         self.last = StepRecord {
             t: self.time(),
             outputs,

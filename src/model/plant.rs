@@ -39,28 +39,161 @@ pub struct RoadInput {
     pub rate: [f64; 2],
 }
 
+/// One value per lane (car) of a lock-step group.
+pub type Lanes<const L: usize> = [f64; L];
+
+/// The parameters the derivative reads, gathered lane by lane from `L` cars' [`Params`].
+#[derive(Debug, Clone, Copy)]
+pub struct LaneParams<const L: usize> {
+    a: Lanes<L>,
+    b: Lanes<L>,
+    /// `[front, rear]` linear and cubic spring rates (N/m, N/m³), linear and quadratic damping
+    /// (N·s/m, N·s²/m²), tire stiffness (N/m) and damping (N·s/m), unsprung masses (kg).
+    ks: [Lanes<L>; 2],
+    ksn: [Lanes<L>; 2],
+    cs: [Lanes<L>; 2],
+    csn: [Lanes<L>; 2],
+    kt: [Lanes<L>; 2],
+    ct: [Lanes<L>; 2],
+    unsprung_mass: [Lanes<L>; 2],
+    body_mass: Lanes<L>,
+    pitch_inertia: Lanes<L>,
+    /// [`DamperLaw::Signed`] (`q(v) = v|v|`), else `q(v) = v²`.
+    signed: [bool; L],
+}
+
+impl<const L: usize> LaneParams<L> {
+    /// The parameters of lane `l` from `p[l]`.
+    #[inline(always)]
+    pub fn gather(p: [&Params; L]) -> Self {
+        let (z, z2) = ([0.0; L], [[0.0; L]; 2]);
+        let mut q = LaneParams {
+            a: z,
+            b: z,
+            ks: z2,
+            ksn: z2,
+            cs: z2,
+            csn: z2,
+            kt: z2,
+            ct: z2,
+            unsprung_mass: z2,
+            body_mass: z,
+            pitch_inertia: z,
+            signed: [false; L],
+        };
+        for (l, p) in p.iter().enumerate() {
+            (q.a[l], q.b[l], q.body_mass[l], q.pitch_inertia[l]) = (p.a, p.b, p.body_mass, p.pitch_inertia);
+            (q.ks[0][l], q.ks[1][l], q.ksn[0][l], q.ksn[1][l]) =
+                (p.ks_front, p.ks_rear, p.ksn_front, p.ksn_rear);
+            (q.cs[0][l], q.cs[1][l], q.csn[0][l], q.csn[1][l]) =
+                (p.cs_front, p.cs_rear, p.csn_front, p.csn_rear);
+            (q.kt[0][l], q.kt[1][l], q.ct[0][l], q.ct[1][l]) = (p.kt_front, p.kt_rear, p.ct_front, p.ct_rear);
+            (q.unsprung_mass[0][l], q.unsprung_mass[1][l]) = (p.unsprung_mass_front, p.unsprung_mass_rear);
+            q.signed[l] = p.damper_law == DamperLaw::Signed;
+        }
+        q
+    }
+}
+
+/// A state per lane, component-major: `x[i][l]` is component `i` of lane `l`.
+type LaneState<const L: usize> = [Lanes<L>; STATE_DIM];
+
+/// [`RoadInput`] per lane: `height[c][l]`, `rate[c][l]` of axle `c`, lane `l`.
+#[derive(Debug, Clone, Copy)]
+struct LaneRoad<const L: usize> {
+    height: [Lanes<L>; 2],
+    rate: [Lanes<L>; 2],
+}
+
+// The lane kernels below are loops over the lanes with one car's scalar arithmetic as the body:
+// straight-line code the compiler unrolls and may pack into SIMD registers across lanes.
+
+/// Suspension deflection `dᵢ = zsᵢ − zuᵢ` (m) and its rate (m/s), front and rear, per lane.
+#[inline(always)]
+fn deflection_lanes<const L: usize>(p: &LaneParams<L>, x: &LaneState<L>) -> ([Lanes<L>; 2], [Lanes<L>; 2]) {
+    let (mut d, mut dd) = ([[0.0; L]; 2], [[0.0; L]; 2]);
+    for l in 0..L {
+        let zs = [x[HEAVE][l] - p.a[l] * x[PITCH][l], x[HEAVE][l] + p.b[l] * x[PITCH][l]];
+        let vs = [x[HEAVE_RATE][l] - p.a[l] * x[PITCH_RATE][l], x[HEAVE_RATE][l] + p.b[l] * x[PITCH_RATE][l]];
+        (d[0][l], d[1][l]) = (zs[0] - x[WHEEL_FRONT][l], zs[1] - x[WHEEL_REAR][l]);
+        (dd[0][l], dd[1][l]) = (vs[0] - x[WHEEL_FRONT_RATE][l], vs[1] - x[WHEEL_REAR_RATE][l]);
+    }
+    (d, dd)
+}
+
+/// Passive suspension force (N) per corner and lane. `d³` is `d·d·d` and `q(v)` is `v·|v|` or
+/// `v·v`: the same values as `powi(3)` and the damper law's `match`.
+#[inline(always)]
+fn passive_force_lanes<const L: usize>(
+    p: &LaneParams<L>,
+    d: [Lanes<L>; 2],
+    dd: [Lanes<L>; 2],
+) -> [Lanes<L>; 2] {
+    let mut f = [[0.0; L]; 2];
+    for c in 0..2 {
+        for l in 0..L {
+            let (d, v) = (d[c][l], dd[c][l]);
+            let q = v * if p.signed[l] { v.abs() } else { v };
+            f[c][l] = -(p.ks[c][l] * d + p.ksn[c][l] * (d * d * d)) - (p.cs[c][l] * v + p.csn[c][l] * q);
+        }
+    }
+    f
+}
+
+/// Dynamic tire load (N) per axle and lane, `kt (zg − zu) + ct (żg − żu)`.
+#[inline(always)]
+fn tire_load_lanes<const L: usize>(p: &LaneParams<L>, x: &LaneState<L>, road: &LaneRoad<L>) -> [Lanes<L>; 2] {
+    let (zu, vu) = ([WHEEL_FRONT, WHEEL_REAR], [WHEEL_FRONT_RATE, WHEEL_REAR_RATE]);
+    let mut f = [[0.0; L]; 2];
+    for c in 0..2 {
+        for l in 0..L {
+            f[c][l] =
+                p.kt[c][l] * (road.height[c][l] - x[zu[c]][l]) + p.ct[c][l] * (road.rate[c][l] - x[vu[c]][l]);
+        }
+    }
+    f
+}
+
+/// [`derivative`] per lane.
+#[inline(always)]
+fn derivative_lanes<const L: usize>(
+    p: &LaneParams<L>,
+    x: &LaneState<L>,
+    road: &LaneRoad<L>,
+    u: &[Lanes<L>; 2],
+) -> LaneState<L> {
+    let (d, dd) = deflection_lanes(p, x);
+    let fp = passive_force_lanes(p, d, dd);
+    let ft = tire_load_lanes(p, x, road);
+    let mut dx = [[0.0; L]; STATE_DIM];
+    dx[..4].copy_from_slice(&x[HEAVE_RATE..]);
+    for l in 0..L {
+        let f = [fp[0][l] + u[0][l], fp[1][l] + u[1][l]];
+        dx[HEAVE_RATE][l] = (f[0] + f[1]) / p.body_mass[l];
+        dx[PITCH_RATE][l] = (-p.a[l] * f[0] + p.b[l] * f[1]) / p.pitch_inertia[l];
+        dx[WHEEL_FRONT_RATE][l] = (-f[0] + ft[0][l]) / p.unsprung_mass[0][l];
+        dx[WHEEL_REAR_RATE][l] = (-f[1] + ft[1][l]) / p.unsprung_mass[1][l];
+    }
+    dx
+}
+
+/// One lane's values as a lane group of one.
+#[inline(always)]
+fn one<const N: usize>(v: [f64; N]) -> [Lanes<1>; N] {
+    v.map(|x| [x])
+}
+
 /// Suspension deflection `dᵢ = zsᵢ − zuᵢ` (m) and its rate (m/s), front and rear.
 #[inline(always)]
 pub fn deflection(p: &Params, x: &State) -> ([f64; 2], [f64; 2]) {
-    let zs = [x[HEAVE] - p.a * x[PITCH], x[HEAVE] + p.b * x[PITCH]];
-    let vs = [x[HEAVE_RATE] - p.a * x[PITCH_RATE], x[HEAVE_RATE] + p.b * x[PITCH_RATE]];
-    (
-        [zs[0] - x[WHEEL_FRONT], zs[1] - x[WHEEL_REAR]],
-        [vs[0] - x[WHEEL_FRONT_RATE], vs[1] - x[WHEEL_REAR_RATE]],
-    )
+    let (d, dd) = deflection_lanes(&LaneParams::gather([p]), &one(*x));
+    (d.map(|[v]| v), dd.map(|[v]| v))
 }
 
 /// Passive suspension force on the body at each corner (spring + damper, no actuator), N.
 #[inline(always)]
 pub fn passive_force(p: &Params, d: [f64; 2], dd: [f64; 2]) -> [f64; 2] {
-    let q = |v: f64| match p.damper_law {
-        DamperLaw::Signed => v * v.abs(),
-        DamperLaw::Literal => v * v,
-    };
-    [
-        -(p.ks_front * d[0] + p.ksn_front * d[0].powi(3)) - (p.cs_front * dd[0] + p.csn_front * q(dd[0])),
-        -(p.ks_rear * d[1] + p.ksn_rear * d[1].powi(3)) - (p.cs_rear * dd[1] + p.csn_rear * q(dd[1])),
-    ]
+    passive_force_lanes(&LaneParams::gather([p]), one(d), one(dd)).map(|[v]| v)
 }
 
 /// Corner forces `[F1, F2]` (N) that produce body heave force `heave` (N) and pitch moment
@@ -75,52 +208,78 @@ pub fn corner_forces(p: &Params, heave: f64, moment: f64) -> [f64; 2] {
 /// `kt (zg − zu) + ct (żg − żu)` per axle.
 #[inline(always)]
 pub fn tire_load(p: &Params, x: &State, road: &RoadInput) -> [f64; 2] {
-    [
-        p.kt_front * (road.height[0] - x[WHEEL_FRONT]) + p.ct_front * (road.rate[0] - x[WHEEL_FRONT_RATE]),
-        p.kt_rear * (road.height[1] - x[WHEEL_REAR]) + p.ct_rear * (road.rate[1] - x[WHEEL_REAR_RATE]),
-    ]
+    let road = LaneRoad { height: one(road.height), rate: one(road.rate) };
+    tire_load_lanes(&LaneParams::gather([p]), &one(*x), &road).map(|[v]| v)
 }
 
 /// Time derivative of the state under road input `road` and delivered actuator forces `u` (N,
 /// positive pushes the body up and the wheel down).
 #[inline(always)]
 pub fn derivative(p: &Params, x: &State, road: &RoadInput, u: [f64; 2]) -> State {
-    let (d, dd) = deflection(p, x);
-    let fp = passive_force(p, d, dd);
-    let f = [fp[0] + u[0], fp[1] + u[1]];
-    let ft = tire_load(p, x, road);
-    [
-        x[HEAVE_RATE],
-        x[PITCH_RATE],
-        x[WHEEL_FRONT_RATE],
-        x[WHEEL_REAR_RATE],
-        (f[0] + f[1]) / p.body_mass,
-        (-p.a * f[0] + p.b * f[1]) / p.pitch_inertia,
-        (-f[0] + ft[0]) / p.unsprung_mass_front,
-        (-f[1] + ft[1]) / p.unsprung_mass_rear,
-    ]
-}
-
-#[inline(always)]
-fn axpy(x: &State, h: f64, k: &State) -> State {
-    std::array::from_fn(|i| x[i] + h * k[i])
+    let road = LaneRoad { height: one(road.height), rate: one(road.rate) };
+    derivative_lanes(&LaneParams::gather([p]), &one(*x), &road, &one(u)).map(|[v]| v)
 }
 
 /// One classical RK4 step of length `dt` (s). The road is linear in time over the step, from
 /// `start` to `end` heights (its rate is the constant slope); `u` is held over the step.
 #[inline(always)]
 pub fn rk4_step(p: &Params, x: &State, start: [f64; 2], end: [f64; 2], u: [f64; 2], dt: f64) -> State {
-    let rate = [(end[0] - start[0]) / dt, (end[1] - start[1]) / dt];
-    let at = |s: f64| RoadInput {
-        height: [start[0] + s * (end[0] - start[0]), start[1] + s * (end[1] - start[1])],
-        rate,
+    let [next] = rk4_step_lanes(&LaneParams::gather([p]), &[*x], [start], [end], [u], [dt]);
+    next
+}
+
+/// [`rk4_step`] of `L` independent cars in lock-step: lane `l` is
+/// `rk4_step(p[l], &x[l], start[l], end[l], u[l], dt[l])` with the same operations in the same
+/// order, so bit for bit the same. One car's RK4 stage is a chain of dependent operations; the
+/// lanes' chains are independent, so the CPU overlaps them (and the compiler may pack them into
+/// SIMD registers).
+#[inline(always)]
+pub fn rk4_step_lanes<const L: usize>(
+    p: &LaneParams<L>,
+    x: &[State; L],
+    start: [[f64; 2]; L],
+    end: [[f64; 2]; L],
+    u: [[f64; 2]; L],
+    dt: [f64; L],
+) -> [State; L] {
+    let mut xs: LaneState<L> = [[0.0; L]; STATE_DIM];
+    let (mut us, mut r0, mut half) =
+        ([[0.0; L]; 2], LaneRoad { height: [[0.0; L]; 2], rate: [[0.0; L]; 2] }, [0.0; L]);
+    let (mut rh, mut r1) = (r0, r0);
+    for l in 0..L {
+        for (i, v) in x[l].iter().enumerate() {
+            xs[i][l] = *v;
+        }
+        half[l] = 0.5 * dt[l];
+        for c in 0..2 {
+            us[c][l] = u[l][c];
+            let rate = (end[l][c] - start[l][c]) / dt[l];
+            for (r, s) in [(&mut r0, 0.0), (&mut rh, 0.5), (&mut r1, 1.0)] {
+                r.height[c][l] = start[l][c] + s * (end[l][c] - start[l][c]);
+                r.rate[c][l] = rate;
+            }
+        }
+    }
+    let stage = |h: &Lanes<L>, k: &LaneState<L>| {
+        let mut y = xs;
+        for i in 0..STATE_DIM {
+            for l in 0..L {
+                y[i][l] = xs[i][l] + h[l] * k[i][l];
+            }
+        }
+        y
     };
-    let (r0, rh, r1) = (at(0.0), at(0.5), at(1.0));
-    let k1 = derivative(p, x, &r0, u);
-    let k2 = derivative(p, &axpy(x, 0.5 * dt, &k1), &rh, u);
-    let k3 = derivative(p, &axpy(x, 0.5 * dt, &k2), &rh, u);
-    let k4 = derivative(p, &axpy(x, dt, &k3), &r1, u);
-    std::array::from_fn(|i| x[i] + dt / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]))
+    let k1 = derivative_lanes(p, &xs, &r0, &us);
+    let k2 = derivative_lanes(p, &stage(&half, &k1), &rh, &us);
+    let k3 = derivative_lanes(p, &stage(&half, &k2), &rh, &us);
+    let k4 = derivative_lanes(p, &stage(&dt, &k3), &r1, &us);
+    let mut next = [[0.0; STATE_DIM]; L];
+    for (l, n) in next.iter_mut().enumerate() {
+        for (i, v) in n.iter_mut().enumerate() {
+            *v = xs[i][l] + dt[l] / 6.0 * (k1[i][l] + 2.0 * k2[i][l] + 2.0 * k3[i][l] + k4[i][l]);
+        }
+    }
+    next
 }
 
 /// The measured outputs of the car at one instant (paper eq. 11, corrected).
@@ -141,15 +300,43 @@ pub struct Outputs {
 /// Outputs at state `x` with road `road` and delivered forces `u`.
 #[inline(always)]
 pub fn outputs(p: &Params, x: &State, road: &RoadInput, u: [f64; 2]) -> Outputs {
-    let dx = derivative(p, x, road, u);
-    let (d, dd) = deflection(p, x);
-    Outputs {
-        body_acc: dx[HEAVE_RATE],
-        pitch_acc: dx[PITCH_RATE],
-        deflection: d,
-        deflection_rate: dd,
-        tire_load: tire_load(p, x, road),
+    let [o] = outputs_lanes(&LaneParams::gather([p]), &[*x], &[*road], [u]);
+    o
+}
+
+/// [`outputs`] of `L` cars, lane `l` bit for bit `outputs(p[l], &x[l], &road[l], u[l])`.
+#[inline(always)]
+pub fn outputs_lanes<const L: usize>(
+    p: &LaneParams<L>,
+    x: &[State; L],
+    road: &[RoadInput; L],
+    u: [[f64; 2]; L],
+) -> [Outputs; L] {
+    let mut xs: LaneState<L> = [[0.0; L]; STATE_DIM];
+    let mut r = LaneRoad { height: [[0.0; L]; 2], rate: [[0.0; L]; 2] };
+    let mut us = [[0.0; L]; 2];
+    for l in 0..L {
+        for (i, v) in x[l].iter().enumerate() {
+            xs[i][l] = *v;
+        }
+        for c in 0..2 {
+            (r.height[c][l], r.rate[c][l], us[c][l]) = (road[l].height[c], road[l].rate[c], u[l][c]);
+        }
     }
+    let dx = derivative_lanes(p, &xs, &r, &us);
+    let (d, dd) = deflection_lanes(p, &xs);
+    let ft = tire_load_lanes(p, &xs, &r);
+    let mut out = [Outputs::default(); L];
+    for (l, o) in out.iter_mut().enumerate() {
+        *o = Outputs {
+            body_acc: dx[HEAVE_RATE][l],
+            pitch_acc: dx[PITCH_RATE][l],
+            deflection: [d[0][l], d[1][l]],
+            deflection_rate: [dd[0][l], dd[1][l]],
+            tire_load: [ft[0][l], ft[1][l]],
+        };
+    }
+    out
 }
 
 /// Mechanical energy about static equilibrium, J: kinetic energy of body and wheels, spring

@@ -31,6 +31,9 @@ fn car_bytes(car: &EnvCar, obs_dim: usize) -> f64 {
 pub const PARALLEL_THRESHOLD: usize = 32;
 /// Smallest number of cars handed to one rayon task.
 const MIN_CARS_PER_TASK: usize = 8;
+/// Cars stepped in lock-step ([`EnvCar::step_autoreset_lanes`]); the last group of a batch
+/// may be smaller and is stepped car by car.
+pub const LANES: usize = 4;
 
 /// Output rows of one step, `N` cars: `obs` N×D, `reward`, `terminated`, `truncated` N, `info`
 /// N×[`INFO_DIM`].
@@ -297,39 +300,56 @@ impl Batch {
             }
         }
         let d = self.obs_dim;
-        let one = |car: &mut EnvCar, a: &[f64], o: &mut [f32], inf: &mut [f64]| -> StepResult {
-            let r = car.step_autoreset([a[0], a[1]]);
-            car.observe(o);
-            car.info(inf);
-            r
+        // One group of at most LANES cars with their rows: stepped in lock-step when full.
+        let group = |cars: &mut [EnvCar],
+                     a: &[f64],
+                     o: &mut [f32],
+                     inf: &mut [f64],
+                     r: &mut [f64],
+                     te: &mut [bool],
+                     tr: &mut [bool]| {
+            let mut res = [StepResult::default(); LANES];
+            if let Ok(full) = <&mut [EnvCar; LANES]>::try_from(&mut *cars) {
+                res = EnvCar::step_autoreset_lanes(full, std::array::from_fn(|l| [a[2 * l], a[2 * l + 1]]));
+            } else {
+                for (l, car) in cars.iter_mut().enumerate() {
+                    res[l] = car.step_autoreset([a[2 * l], a[2 * l + 1]]);
+                }
+            }
+            for (l, car) in cars.iter().enumerate() {
+                car.observe(&mut o[l * d..(l + 1) * d]);
+                car.info(&mut inf[l * INFO_DIM..(l + 1) * INFO_DIM]);
+                (r[l], te[l], tr[l]) = (res[l].reward, res[l].terminated, res[l].truncated);
+            }
         };
         let StepBuffers { obs, reward, terminated, truncated, info } = out;
         match &self.pool {
             Some(pool) if self.cars.len() >= PARALLEL_THRESHOLD => pool.install(|| {
                 self.cars
-                    .par_iter_mut()
-                    .zip(actions.par_chunks_exact(2))
-                    .zip(obs.par_chunks_exact_mut(d))
-                    .zip(info.par_chunks_exact_mut(INFO_DIM))
-                    .zip(reward.par_iter_mut().zip(terminated.par_iter_mut()).zip(truncated.par_iter_mut()))
-                    .with_min_len(MIN_CARS_PER_TASK)
-                    .for_each(|((((car, a), o), inf), ((r, te), tr))| {
-                        let res = one(car, a, o, inf);
-                        (*r, *te, *tr) = (res.reward, res.terminated, res.truncated);
-                    })
+                    .par_chunks_mut(LANES)
+                    .zip(actions.par_chunks(2 * LANES))
+                    .zip(obs.par_chunks_mut(d * LANES))
+                    .zip(info.par_chunks_mut(INFO_DIM * LANES))
+                    .zip(
+                        reward
+                            .par_chunks_mut(LANES)
+                            .zip(terminated.par_chunks_mut(LANES))
+                            .zip(truncated.par_chunks_mut(LANES)),
+                    )
+                    .with_min_len(MIN_CARS_PER_TASK / LANES)
+                    .for_each(|((((cars, a), o), inf), ((r, te), tr))| group(cars, a, o, inf, r, te, tr))
             }),
             _ => {
-                for (((((car, a), o), inf), r), (te, tr)) in self
+                for (((((cars, a), o), inf), r), (te, tr)) in self
                     .cars
-                    .iter_mut()
-                    .zip(actions.chunks_exact(2))
-                    .zip(obs.chunks_exact_mut(d))
-                    .zip(info.chunks_exact_mut(INFO_DIM))
-                    .zip(reward.iter_mut())
-                    .zip(terminated.iter_mut().zip(truncated.iter_mut()))
+                    .chunks_mut(LANES)
+                    .zip(actions.chunks(2 * LANES))
+                    .zip(obs.chunks_mut(d * LANES))
+                    .zip(info.chunks_mut(INFO_DIM * LANES))
+                    .zip(reward.chunks_mut(LANES))
+                    .zip(terminated.chunks_mut(LANES).zip(truncated.chunks_mut(LANES)))
                 {
-                    let res = one(car, a, o, inf);
-                    (*r, *te, *tr) = (res.reward, res.terminated, res.truncated);
+                    group(cars, a, o, inf, r, te, tr);
                 }
             }
         }

@@ -62,7 +62,7 @@ use crate::control::sliding::{SlidingModeLaw, SlidingParams};
 use crate::control::{Controller, ControllerConfig, ControllerKind};
 use crate::error::{in_range, non_negative, positive, Error, Result};
 use crate::metrics::indicators;
-use crate::model::car::{derive_seed, Car, RANDOMISATION_STREAM, ROAD_STREAM};
+use crate::model::car::{derive_seed, Car, StepRecord, RANDOMISATION_STREAM, ROAD_STREAM};
 use crate::model::fault::Fault;
 use crate::model::params::Params;
 use crate::model::plant::{self, STATE_DIM, WHEEL_FRONT, WHEEL_REAR};
@@ -478,6 +478,21 @@ pub struct StepResult {
     pub truncated: bool,
 }
 
+/// One control period under way: its command and the reward terms so far.
+#[derive(Debug, Clone, Copy)]
+struct Period {
+    /// Commanded forces of the period, N.
+    command: [f64; 2],
+    /// Normalised effort term of the command, `Σ (uᵢ / force_limit)²`.
+    effort: f64,
+    /// The car's travel limit (m) and static tire loads (N).
+    travel_limit: f64,
+    static_load: [f64; 2],
+    /// Sum of the weighted cost terms over the plant steps so far, and their count.
+    cost: f64,
+    substeps: usize,
+}
+
 /// One car's episode.
 pub struct EnvCar {
     cfg: Arc<EnvConfig>,
@@ -792,6 +807,61 @@ impl EnvCar {
     /// One control period under `action` (finite; clipped to [-1, 1]).
     #[inline]
     pub fn step(&mut self, action: [f64; 2]) -> StepResult {
+        let mut period = self.begin_period(action);
+        for _ in 0..self.cfg.control_steps {
+            let rec = *self.car.step(period.command);
+            if self.after_plant_step(&mut period, &rec) {
+                break;
+            }
+        }
+        self.end_period(&period)
+    }
+
+    /// [`EnvCar::step_autoreset`] of `L` cars of one environment, bit for bit what `L` separate
+    /// calls give: while every car's period runs, the cars' plant steps go in lock-step
+    /// ([`Car::step_lanes`]); a car whose period ends early (termination) leaves the group and
+    /// the others finish one by one. A group with a car to reset (or the test hook) is stepped
+    /// one car at a time.
+    #[inline]
+    pub fn step_autoreset_lanes<const L: usize>(
+        cars: &mut [EnvCar; L],
+        actions: [[f64; 2]; L],
+    ) -> [StepResult; L] {
+        let control_steps = cars[0].cfg.control_steps;
+        if cars.iter().any(|c| c.needs_reset || c.panic_next_step || c.cfg.control_steps != control_steps) {
+            let mut out = [StepResult::default(); L];
+            for ((car, a), o) in cars.iter_mut().zip(actions).zip(&mut out) {
+                *o = car.step_autoreset(a);
+            }
+            return out;
+        }
+        let mut periods: [Period; L] = std::array::from_fn(|l| cars[l].begin_period(actions[l]));
+        let mut done = 0;
+        let mut running = [true; L];
+        while done < control_steps && running.iter().all(|&r| r) {
+            Car::step_lanes(&mut cars.each_mut().map(|c| &mut c.car), periods.map(|p| p.command));
+            done += 1;
+            for ((car, period), run) in cars.iter_mut().zip(&mut periods).zip(&mut running) {
+                let rec = *car.car.last();
+                *run = !car.after_plant_step(period, &rec);
+            }
+        }
+        for ((car, period), run) in cars.iter_mut().zip(&mut periods).zip(running) {
+            if run {
+                for _ in done..control_steps {
+                    let rec = *car.car.step(period.command);
+                    if car.after_plant_step(period, &rec) {
+                        break;
+                    }
+                }
+            }
+        }
+        std::array::from_fn(|l| cars[l].end_period(&periods[l]))
+    }
+
+    /// The start of a control period: the action read, the command of the period.
+    #[inline(always)]
+    fn begin_period(&mut self, action: [f64; 2]) -> Period {
         if self.panic_next_step {
             self.panic_next_step = false;
             panic!("halfcar test hook: injected panic in a car's step");
@@ -821,39 +891,46 @@ impl EnvCar {
             }
         };
         let effort = command.map(|u| (u.clamp(-force_limit, force_limit) / force_limit).powi(2));
-        let effort = effort[0] + effort[1];
+        Period { command, effort: effort[0] + effort[1], travel_limit, static_load, cost: 0.0, substeps: 0 }
+    }
+
+    /// Reward and termination bookkeeping after one plant step `rec` of the period; `true` when
+    /// the period ends early (terminated).
+    #[inline(always)]
+    fn after_plant_step(&mut self, period: &mut Period, rec: &StepRecord) -> bool {
+        let cfg = &*self.cfg;
         let w = &cfg.reward;
-        let mut cost = 0.0;
-        let mut substeps = 0usize;
-        for _ in 0..cfg.control_steps {
-            let rec = *self.car.step(command);
-            if let Some(pre) = self.preview.as_mut() {
-                pre.advance();
-            }
-            substeps += 1;
-            let o = &rec.outputs;
-            let cap = |v: f64| if v.is_finite() { v.min(COST_CAP) } else { COST_CAP };
-            let defl = (o.deflection[0] / travel_limit).powi(2) + (o.deflection[1] / travel_limit).powi(2);
-            let tire = (o.tire_load[0] / static_load[0]).powi(2) + (o.tire_load[1] / static_load[1]).powi(2);
-            cost += w.body_acc * cap(o.body_acc.powi(2))
-                + w.pitch_acc * cap(o.pitch_acc.powi(2))
-                + w.deflection * cap(defl)
-                + w.tire_load * cap(tire)
-                + w.effort * effort;
-            self.diverged = diverged(self.car.state(), rec.road);
-            self.travel = cfg.terminate_on_travel
-                && (o.deflection[0].abs() > travel_limit || o.deflection[1].abs() > travel_limit);
-            if self.diverged || self.travel {
-                break;
-            }
+        let Period { travel_limit, static_load, effort, .. } = *period;
+        if let Some(pre) = self.preview.as_mut() {
+            pre.advance();
         }
+        period.substeps += 1;
+        let o = &rec.outputs;
+        let cap = |v: f64| if v.is_finite() { v.min(COST_CAP) } else { COST_CAP };
+        let defl = (o.deflection[0] / travel_limit).powi(2) + (o.deflection[1] / travel_limit).powi(2);
+        let tire = (o.tire_load[0] / static_load[0]).powi(2) + (o.tire_load[1] / static_load[1]).powi(2);
+        period.cost += w.body_acc * cap(o.body_acc.powi(2))
+            + w.pitch_acc * cap(o.pitch_acc.powi(2))
+            + w.deflection * cap(defl)
+            + w.tire_load * cap(tire)
+            + w.effort * effort;
+        self.diverged = diverged(self.car.state(), rec.road);
+        self.travel = cfg.terminate_on_travel
+            && (o.deflection[0].abs() > travel_limit || o.deflection[1].abs() > travel_limit);
+        self.diverged || self.travel
+    }
+
+    /// The end of a control period: step count, reward, flags.
+    #[inline(always)]
+    fn end_period(&mut self, period: &Period) -> StepResult {
+        let cfg = &*self.cfg;
         self.steps += 1;
         let terminated = self.diverged || self.travel;
         // Both may hold at the last step, as with Gymnasium's TimeLimit.
         let truncated = self.steps >= cfg.max_episode_steps;
-        let mut reward = -cost / substeps.max(1) as f64;
+        let mut reward = -period.cost / period.substeps.max(1) as f64;
         if terminated {
-            reward -= w.termination * f64::from(cfg.max_episode_steps.saturating_sub(self.steps));
+            reward -= cfg.reward.termination * f64::from(cfg.max_episode_steps.saturating_sub(self.steps));
         }
         self.needs_reset = terminated || truncated;
         StepResult { reward, terminated, truncated }
