@@ -20,7 +20,8 @@ fn road() -> RoadSpec {
     RoadSpec::iso8608("B", 60.0 / 3.6).expect("valid road")
 }
 
-/// One plant step's pieces: RK4 (4 derivatives), the outputs (a 5th), the road, Wk, metrics.
+/// One plant step's pieces: RK4 (4 derivatives; alone and four cars in lock-step), the outputs
+/// (a 5th), the road, Wk, metrics.
 fn pieces(c: &mut Criterion) {
     let mut g = c.benchmark_group("plant_step");
     let p = Params::default();
@@ -30,6 +31,24 @@ fn pieces(c: &mut Criterion) {
             x = plant::rk4_step(&p, black_box(&x), [0.0, 0.001], [0.0005, 0.0012], [10.0, -5.0], DT);
             if !x[0].is_finite() {
                 x = [0.0; 8];
+            }
+        })
+    });
+    // Four cars' RK4 steps in lock-step (what a batch does): one iteration advances all four.
+    let lanes = plant::LaneParams::gather([&p; 4]);
+    let mut xs: [plant::State; 4] = std::array::from_fn(|l| x.map(|v| v * (1.0 + l as f64)));
+    g.bench_function("rk4_lanes4", |b| {
+        b.iter(|| {
+            xs = plant::rk4_step_lanes(
+                &lanes,
+                black_box(&xs),
+                [[0.0, 0.001]; 4],
+                [[0.0005, 0.0012]; 4],
+                [[10.0, -5.0]; 4],
+                [DT; 4],
+            );
+            if !xs[0][0].is_finite() {
+                xs = [[0.0; 8]; 4];
             }
         })
     });

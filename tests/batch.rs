@@ -235,3 +235,49 @@ fn reference_policy_refuses_mismatched_batches_and_gain_mode_misfits() {
     let mut out = vec![0.0f32; 7];
     assert!(force.reference_actions(&mut policy, &mut out).is_err(), "wrong buffer length");
 }
+
+#[test]
+fn lock_step_groups_match_cars_stepped_one_by_one() {
+    use halfcar::model::params::{DamperLaw, Params};
+    use halfcar::rl::fault_sampler::FaultSamplerConfig;
+    use halfcar::rl::randomisation::DomainRandomisation;
+    // Four cars at different points of their episodes: force and gain mode, one with the literal
+    // damper law, random faults and parameters per episode, rough roads (terminations inside a
+    // control period) and short horizons of different lengths (resets at different steps).
+    let make = |i: usize| {
+        let mode = if i % 2 == 0 { ActionMode::Force } else { ActionMode::Gain };
+        let mut cfg = EnvConfig { max_episode_steps: 9 + 4 * i as u32, ..config(mode) };
+        if i == 3 {
+            cfg.params = Params { damper_law: DamperLaw::Literal, ..Params::default() };
+        }
+        let mut car = EnvCar::new(Arc::new(cfg), 40 + i as u64).unwrap();
+        car.set_fault_sampler(Some(Arc::new(FaultSamplerConfig::default()))).unwrap();
+        let dr =
+            DomainRandomisation { mass: 0.2, stiffness: 0.2, damping: 0.2, ..DomainRandomisation::default() };
+        car.set_randomisation(Some(Arc::new(dr))).unwrap();
+        car
+    };
+    let mut group: [EnvCar; 4] = std::array::from_fn(make);
+    let mut lone: Vec<EnvCar> = (0..4).map(make).collect();
+    let (mut terminated, mut ends) = (0, 0);
+    for step in 0..150 {
+        let actions: [[f64; 2]; 4] = std::array::from_fn(|i| [action(step, i, 0), action(step, i, 1)]);
+        let results = EnvCar::step_autoreset_lanes(&mut group, actions);
+        for (i, (g, l)) in group.iter().zip(&mut lone).enumerate() {
+            let r = l.step_autoreset(actions[i]);
+            assert_eq!(results[i].reward.to_bits(), r.reward.to_bits(), "car {i} step {step}");
+            assert_eq!((results[i].terminated, results[i].truncated), (r.terminated, r.truncated));
+            let (mut og, mut ol) = (vec![0.0f32; g.config().obs_dim()], vec![0.0f32; l.config().obs_dim()]);
+            let (mut ig, mut il) = ([0.0; INFO_DIM], [0.0; INFO_DIM]);
+            (g.observe(&mut og), l.observe(&mut ol), g.info(&mut ig), l.info(&mut il));
+            assert_eq!(
+                og.iter().map(|v| v.to_bits()).collect::<Vec<_>>(),
+                ol.iter().map(|v| v.to_bits()).collect::<Vec<_>>()
+            );
+            assert_eq!(ig.map(f64::to_bits), il.map(f64::to_bits), "car {i} step {step}");
+            terminated += usize::from(r.terminated);
+            ends += usize::from(r.terminated || r.truncated);
+        }
+    }
+    assert!(terminated > 0 && ends > terminated, "{terminated} terminations, {ends} ends");
+}
