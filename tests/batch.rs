@@ -269,11 +269,12 @@ fn lock_step_groups_match_cars_stepped_one_by_one() {
             assert_eq!((results[i].terminated, results[i].truncated), (r.terminated, r.truncated));
             let (mut og, mut ol) = (vec![0.0f32; g.config().obs_dim()], vec![0.0f32; l.config().obs_dim()]);
             let (mut ig, mut il) = ([0.0; INFO_DIM], [0.0; INFO_DIM]);
-            (g.observe(&mut og), l.observe(&mut ol), g.info(&mut ig), l.info(&mut il));
-            assert_eq!(
-                og.iter().map(|v| v.to_bits()).collect::<Vec<_>>(),
-                ol.iter().map(|v| v.to_bits()).collect::<Vec<_>>()
-            );
+            g.observe(&mut og);
+            l.observe(&mut ol);
+            g.info(&mut ig);
+            l.info(&mut il);
+            let bits = |v: &[f32]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+            assert_eq!(bits(&og), bits(&ol), "car {i} step {step}");
             assert_eq!(ig.map(f64::to_bits), il.map(f64::to_bits), "car {i} step {step}");
             terminated += usize::from(r.terminated);
             ends += usize::from(r.terminated || r.truncated);
