@@ -23,7 +23,9 @@ import halfcar_gym as hg
 ENV_ID = "halfcar_gym/HalfCar-v0"
 STEPS = 150
 ROUGH = {"road": hg.Road.iso8608("E", 25.0)}
-DR = hg.DomainRandomisation(road_classes=["B", "E"], speed_mps=(12.0, 25.0), mass=0.2, stiffness=0.1, damping=0.2)
+DR = hg.DomainRandomisation(
+    road_classes=["B", "E"], speed_mps=(12.0, 25.0), mass=0.2, stiffness=0.1, damping=0.2
+)
 
 #: name -> (num_envs, num_threads, make_vec kwargs, reference controller or None).
 CONFIGS: dict[str, tuple[int, int, dict, str | None]] = {
@@ -75,7 +77,8 @@ def main() -> int:
         keys = [k for k in arrays if k.startswith(f"{name}/")]
         diff = [k for k in keys if k in old.files and old[k].tobytes() != arrays[k].tobytes()]
         ends = int(arrays[f"{name}/terminated"].sum() + arrays[f"{name}/truncated"].sum())
-        print(f"{name}: {len(keys)} arrays, {ends} episode ends, {'identical' if not diff else f'DIFFER {diff}'}")
+        verdict = "identical" if not diff else f"DIFFER {diff}"
+        print(f"{name}: {len(keys)} arrays, {ends} episode ends, {verdict}")
         bad += diff
     if bad:
         print(f"not identical: {bad}")
