@@ -69,7 +69,7 @@ impl Metrics {
 
     /// Add one plant step: outputs `o`, delivered force `force` (N), the travel limit (m) and
     /// the static tire loads (N).
-    #[inline]
+    #[inline(always)]
     pub fn record(&mut self, o: &Outputs, force: [f64; 2], travel_limit: f64, static_load: [f64; 2]) {
         for (acc, v) in self.totals.sum_sq.iter_mut().zip(indicators(o)) {
             *acc += v * v;

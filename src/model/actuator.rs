@@ -26,7 +26,7 @@ impl Actuator {
     /// Take commands `cmd` (N) for one plant step of `dt` (s): clip to `±force_limit`, then follow
     /// the first-order lag `τ ḟ = u − f` exactly over the step (ideal when `τ = 0`), limited in
     /// slew to `actuator_rate_limit`. Returns the delivered forces.
-    #[inline]
+    #[inline(always)]
     pub fn step(&mut self, p: &Params, cmd: [f64; 2], dt: f64) -> [f64; 2] {
         let max_change = p.actuator_rate_limit * dt;
         let blend = if p.actuator_tau > 0.0 { 1.0 - (-dt / p.actuator_tau).exp() } else { 1.0 };
