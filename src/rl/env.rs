@@ -827,7 +827,7 @@ impl EnvCar {
         cars: &mut [EnvCar; L],
         actions: [[f64; 2]; L],
     ) -> [StepResult; L] {
-        let control_steps = cars[0].cfg.control_steps;
+        let control_steps = cars.first().map_or(0, |c| c.cfg.control_steps);
         if cars.iter().any(|c| c.needs_reset || c.panic_next_step || c.cfg.control_steps != control_steps) {
             let mut out = [StepResult::default(); L];
             for ((car, a), o) in cars.iter_mut().zip(actions).zip(&mut out) {
