@@ -9,6 +9,7 @@
 //! Conventions: `α > 0` is a derivative of order α, `α < 0` an integral of order `|α|`, and
 //! `α = 0` the identity. Time is in seconds, frequencies in rad/s, phases in radians.
 use std::f64::consts::PI;
+use std::sync::Arc;
 
 use crate::error::{positive, Error};
 use crate::Result;
@@ -126,8 +127,9 @@ impl GlConfig {
 /// Grünwald–Letnikov fractional operator of order α with the short-memory principle:
 /// `y_k = h^{-α} Σ_{j<min(k+1, L)} wj x_{k−j}` (on `x − x(0)` in the Caputo form).
 ///
-/// First order in h. The weights are computed once; past samples sit in a ring buffer, so one
-/// [`step`](Self::step) costs O(L) and never allocates. Truncating the memory to `L·h` seconds
+/// First order in h. The weights are computed once and shared by clones (a clone copies only the
+/// ring buffer of past samples, 8·L bytes); one [`step`](Self::step) costs O(L) and never
+/// allocates. Truncating the memory to `L·h` seconds
 /// adds an error bounded by `sup|x − x(0)| (L h)^{-α} / |Γ(1 − α)|` for `0 < α < 1` (Podlubny).
 /// A non-finite sample poisons the output until it has left the memory window.
 #[derive(Debug, Clone, PartialEq)]
@@ -137,10 +139,10 @@ pub struct GrunwaldLetnikov {
     caputo: bool,
     /// `h^{-α}`.
     scale: f64,
-    /// `w_j`, `j < L`.
-    weights: Vec<f64>,
-    /// `Σ_{i≤j} w_i`, `j < L` (for the Caputo correction).
-    cumulative: Vec<f64>,
+    /// `w_j`, `j < L` (shared by clones).
+    weights: Arc<[f64]>,
+    /// `Σ_{i≤j} w_i`, `j < L` (for the Caputo correction; shared by clones).
+    cumulative: Arc<[f64]>,
     /// Ring buffer of the last L samples, newest at `head`, older ones at increasing indices.
     buffer: Vec<f64>,
     head: usize,
@@ -170,7 +172,7 @@ impl GrunwaldLetnikov {
             dt: config.dt,
             caputo: config.caputo,
             scale: config.dt.powf(-config.alpha),
-            weights,
+            weights: weights.into(),
             cumulative,
             buffer: vec![0.0; len],
             head: 0,

@@ -150,7 +150,8 @@ impl Operator {
     }
 }
 
-/// The sliding-mode law of the module docs, with state per car.
+/// The sliding-mode law of the module docs, with state per car. A clone shares the fractional
+/// operators' weights and copies their sample memories (4 × 8·L bytes for α ≠ 0).
 #[derive(Debug, Clone)]
 pub struct SlidingModeLaw {
     params: SlidingParams,
@@ -168,16 +169,27 @@ impl SlidingModeLaw {
     pub fn new(params: SlidingParams, dt: f64) -> Result<Self> {
         params.validate()?;
         positive("control_period", dt)?;
-        let op = |alpha: f64| Operator::new(alpha, dt, params.memory_s);
+        // Heave and pitch share each operator's weights (clones share them).
+        let derivative = Operator::new(params.alpha, dt, params.memory_s)?;
+        let integral = Operator::new(-params.alpha, dt, params.memory_s)?;
         Ok(SlidingModeLaw {
             params,
             dt,
             reference: SkyhookReference::new(params.reference_hz, params.reference_damping),
-            derivative: [op(params.alpha)?, op(params.alpha)?],
-            integral: [op(-params.alpha)?, op(-params.alpha)?],
+            derivative: [derivative.clone(), derivative],
+            integral: [integral.clone(), integral],
             sliding: [0.0; 4],
             started: false,
         })
+    }
+
+    /// A law of the same tuning in the state [`SlidingModeLaw::new`] gives, sharing this one's
+    /// operator weights.
+    pub fn fresh(&self) -> Self {
+        let mut law = self.clone();
+        law.reset();
+        law.reference = SkyhookReference::new(self.params.reference_hz, self.params.reference_damping);
+        law
     }
 
     /// The tuning.

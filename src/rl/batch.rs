@@ -96,7 +96,7 @@ impl Batch {
         let mut cars = try_with_capacity("num_envs", num_envs)?;
         cars.push(first);
         for i in 1..num_envs {
-            cars.push(EnvCar::new(cfg.clone(), seed.wrapping_add(i as u64))?);
+            cars.push(cars[0].sibling(seed.wrapping_add(i as u64))?);
         }
         Batch::with_cars(cars, obs_dim, num_threads, true)
     }

@@ -500,7 +500,9 @@ pub struct EnvCar {
     fault: Fault,
     car: Car,
     preview: Option<Preview>,
-    law: SlidingModeLaw,
+    /// The gain-mode law (`None` in force mode: its fractional memories, 3.2 kB at the
+    /// defaults, are not allocated).
+    law: Option<SlidingModeLaw>,
     /// The residual base controller ([`EnvConfig::residual_on`]).
     base: Option<Box<dyn Controller>>,
     last_action: [f64; 2],
@@ -536,11 +538,25 @@ impl EnvCar {
     /// A car of environment `cfg` (validated here), reset with `seed`.
     pub fn new(cfg: Arc<EnvConfig>, seed: u64) -> Result<Self> {
         cfg.validate()?;
+        let law = match cfg.action_mode {
+            ActionMode::Gain => Some(SlidingModeLaw::new(cfg.gain_law, cfg.control_period())?),
+            ActionMode::Force => None,
+        };
+        EnvCar::with_law(cfg, seed, law)
+    }
+
+    /// A car of this car's environment, reset with `seed`: what [`EnvCar::new`] gives, but
+    /// sharing this car's gain-law weights (the batch's cars hold one copy of them).
+    pub fn sibling(&self, seed: u64) -> Result<Self> {
+        EnvCar::with_law(self.cfg.clone(), seed, self.law.as_ref().map(SlidingModeLaw::fresh))
+    }
+
+    /// A car of `cfg` (validated) with the gain-mode law `law` (in its fresh state).
+    fn with_law(cfg: Arc<EnvConfig>, seed: u64, law: Option<SlidingModeLaw>) -> Result<Self> {
         let road = cfg.road.clone();
         let fault = cfg.fault;
         let car = Car::new(cfg.params.clone(), &road, fault, cfg.dt, seed)?;
         let preview = if cfg.preview > 0 { Some(Preview::new(&cfg, &road, seed)?) } else { None };
-        let law = SlidingModeLaw::new(cfg.gain_law, cfg.control_period())?;
         let base = cfg.build_base()?;
         let mut env = EnvCar {
             cfg,
@@ -585,7 +601,16 @@ impl EnvCar {
         if let Some(p) = &self.preview {
             p.save(w);
         }
-        self.law.save_state(w);
+        match &self.law {
+            Some(law) => law.save_state(w),
+            // Force mode: the state a never-used law has (the snapshot format keeps it). The
+            // configuration was validated when the car was built, so the law builds.
+            None => {
+                if let Ok(law) = SlidingModeLaw::new(self.cfg.gain_law, self.cfg.control_period()) {
+                    law.save_state(w);
+                }
+            }
+        }
         w.bool(self.base.is_some());
         if let Some(b) = &self.base {
             b.save_state(w);
@@ -618,6 +643,7 @@ impl EnvCar {
         }
         let mut law = SlidingModeLaw::new(cfg.gain_law, cfg.control_period()).map_err(corrupt)?;
         law.load_state(r)?;
+        let law = (cfg.action_mode == ActionMode::Gain).then_some(law);
         let mut base = cfg.build_base().map_err(corrupt)?;
         if r.bool()? != base.is_some() {
             return Err(corrupt("a residual base controller that does not match the configuration"));
@@ -748,7 +774,9 @@ impl EnvCar {
         if let Some(p) = self.preview.as_mut() {
             p.reset(episode_seed);
         }
-        self.law.reset();
+        if let Some(law) = self.law.as_mut() {
+            law.reset();
+        }
         if let Some(b) = self.base.as_mut() {
             b.reset();
         }
@@ -874,8 +902,9 @@ impl EnvCar {
         };
         let a = action.map(|v| if v.is_finite() { v.clamp(-1.0, 1.0) } else { 0.0 });
         self.last_action = a;
-        let command = match cfg.action_mode {
-            ActionMode::Force => match self.base.as_mut() {
+        // The law is there in gain mode only.
+        let command = match self.law.as_mut() {
+            None => match self.base.as_mut() {
                 None => [a[0] * force_limit, a[1] * force_limit],
                 Some(base) => {
                     let u = base.command(&self.car);
@@ -884,9 +913,9 @@ impl EnvCar {
                     [u[0] + a[0] * r, u[1] + a[1] * r].map(|v| if v.is_finite() { v } else { 0.0 })
                 }
             },
-            ActionMode::Gain => {
+            Some(law) => {
                 let gains = [0.5 * (a[0] + 1.0) * cfg.k_max[0], 0.5 * (a[1] + 1.0) * cfg.k_max[1]];
-                let u = self.law.demand(&self.car, gains);
+                let u = law.demand(&self.car, gains);
                 u.map(|v| if v.is_finite() { v } else { 0.0 })
             }
         };
@@ -959,8 +988,8 @@ impl EnvCar {
         ];
         out[..12].copy_from_slice(&base);
         let mut at = 12;
-        if cfg.action_mode == ActionMode::Gain {
-            let s = self.law.last_sliding();
+        if let Some(law) = &self.law {
+            let s = law.last_sliding();
             let scales = [0.05, 0.05, 2.0, 2.0];
             for i in 0..4 {
                 out[at + i] = scaled(s[i], scales[i]);
