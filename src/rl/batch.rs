@@ -51,6 +51,115 @@ pub struct StepBuffers<'a> {
     pub info: &'a mut [f64],
 }
 
+/// A run of consecutive cars with their actions and output rows.
+struct Part<'a> {
+    cars: &'a mut [EnvCar],
+    actions: &'a [f64],
+    out: StepBuffers<'a>,
+}
+
+impl<'a> Part<'a> {
+    /// The first `k` cars and the rest (observations of length `d`).
+    fn split(self, k: usize, d: usize) -> (Part<'a>, Part<'a>) {
+        let StepBuffers { obs, reward, terminated, truncated, info } = self.out;
+        let (cars, (a, o), (r, te), (tr, inf)) = (
+            self.cars.split_at_mut(k),
+            (self.actions.split_at(2 * k), obs.split_at_mut(d * k)),
+            (reward.split_at_mut(k), terminated.split_at_mut(k)),
+            (truncated.split_at_mut(k), info.split_at_mut(INFO_DIM * k)),
+        );
+        let left = StepBuffers { obs: o.0, reward: r.0, terminated: te.0, truncated: tr.0, info: inf.0 };
+        let right = StepBuffers { obs: o.1, reward: r.1, terminated: te.1, truncated: tr.1, info: inf.1 };
+        (Part { cars: cars.0, actions: a.0, out: left }, Part { cars: cars.1, actions: a.1, out: right })
+    }
+
+    /// Step the cars on the calling thread, in groups of [`LANES`].
+    fn step_serial(self, d: usize) {
+        let StepBuffers { obs, reward, terminated, truncated, info } = self.out;
+        for (((((cars, a), o), inf), r), (te, tr)) in self
+            .cars
+            .chunks_mut(LANES)
+            .zip(self.actions.chunks(2 * LANES))
+            .zip(obs.chunks_mut(d * LANES))
+            .zip(info.chunks_mut(INFO_DIM * LANES))
+            .zip(reward.chunks_mut(LANES))
+            .zip(terminated.chunks_mut(LANES).zip(truncated.chunks_mut(LANES)))
+        {
+            step_group(cars, a, o, inf, r, te, tr, d);
+        }
+    }
+
+    /// Step the cars in groups of [`LANES`] over the pool (inside it), at least
+    /// [`MIN_CARS_PER_TASK`] cars per rayon task.
+    fn step_stealing(self, d: usize) {
+        let StepBuffers { obs, reward, terminated, truncated, info } = self.out;
+        self.cars
+            .par_chunks_mut(LANES)
+            .zip(self.actions.par_chunks(2 * LANES))
+            .zip(obs.par_chunks_mut(d * LANES))
+            .zip(info.par_chunks_mut(INFO_DIM * LANES))
+            .zip(
+                reward
+                    .par_chunks_mut(LANES)
+                    .zip(terminated.par_chunks_mut(LANES))
+                    .zip(truncated.par_chunks_mut(LANES)),
+            )
+            .with_min_len(MIN_CARS_PER_TASK / LANES)
+            .for_each(|((((cars, a), o), inf), ((r, te), tr))| step_group(cars, a, o, inf, r, te, tr, d));
+    }
+
+    /// Step the cars on the pool threads `lo..hi` (inside the pool), an equal share of whole
+    /// groups each: the calling thread keeps the half of the range its own index is in and
+    /// leaves the other half to be stolen, so that with two threads each thread starts on the
+    /// same cars at every step and their state stays in its core's cache (with work stealing
+    /// alone the cars moved between the cores from step to step). Inside a share the tasks are
+    /// small, so a thread that is done early takes over the rest of the other's.
+    fn step_threads(self, lo: usize, hi: usize, d: usize) {
+        if hi - lo <= 1 || self.cars.len() <= LANES {
+            return self.step_stealing(d);
+        }
+        let mid = lo + (hi - lo) / 2;
+        let groups = self.cars.len().div_ceil(LANES);
+        let k = (groups * (mid - lo) / (hi - lo) * LANES).min(self.cars.len());
+        let (left, right) = self.split(k, d);
+        let me = rayon::current_thread_index().unwrap_or(lo);
+        if (mid..hi).contains(&me) {
+            rayon::join(|| right.step_threads(mid, hi, d), || left.step_threads(lo, mid, d));
+        } else {
+            rayon::join(|| left.step_threads(lo, mid, d), || right.step_threads(mid, hi, d));
+        }
+    }
+}
+
+/// Step one group of at most [`LANES`] cars (lock-step when full) and write their rows
+/// (observations of length `d`).
+#[allow(clippy::too_many_arguments)]
+#[inline]
+fn step_group(
+    cars: &mut [EnvCar],
+    a: &[f64],
+    o: &mut [f32],
+    inf: &mut [f64],
+    r: &mut [f64],
+    te: &mut [bool],
+    tr: &mut [bool],
+    d: usize,
+) {
+    let mut res = [StepResult::default(); LANES];
+    if let Ok(full) = <&mut [EnvCar; LANES]>::try_from(&mut *cars) {
+        res = EnvCar::step_autoreset_lanes(full, std::array::from_fn(|l| [a[2 * l], a[2 * l + 1]]));
+    } else {
+        for (l, car) in cars.iter_mut().enumerate() {
+            res[l] = car.step_autoreset([a[2 * l], a[2 * l + 1]]);
+        }
+    }
+    for (l, car) in cars.iter().enumerate() {
+        car.observe(&mut o[l * d..(l + 1) * d]);
+        car.info(&mut inf[l * INFO_DIM..(l + 1) * INFO_DIM]);
+        (r[l], te[l], tr[l]) = (res[l].reward, res[l].terminated, res[l].truncated);
+    }
+}
+
 /// Cars of one vector environment.
 pub struct Batch {
     cars: Vec<EnvCar>,
@@ -299,59 +408,13 @@ impl Batch {
                 ));
             }
         }
-        let d = self.obs_dim;
-        // One group of at most LANES cars with their rows: stepped in lock-step when full.
-        let group = |cars: &mut [EnvCar],
-                     a: &[f64],
-                     o: &mut [f32],
-                     inf: &mut [f64],
-                     r: &mut [f64],
-                     te: &mut [bool],
-                     tr: &mut [bool]| {
-            let mut res = [StepResult::default(); LANES];
-            if let Ok(full) = <&mut [EnvCar; LANES]>::try_from(&mut *cars) {
-                res = EnvCar::step_autoreset_lanes(full, std::array::from_fn(|l| [a[2 * l], a[2 * l + 1]]));
-            } else {
-                for (l, car) in cars.iter_mut().enumerate() {
-                    res[l] = car.step_autoreset([a[2 * l], a[2 * l + 1]]);
-                }
-            }
-            for (l, car) in cars.iter().enumerate() {
-                car.observe(&mut o[l * d..(l + 1) * d]);
-                car.info(&mut inf[l * INFO_DIM..(l + 1) * INFO_DIM]);
-                (r[l], te[l], tr[l]) = (res[l].reward, res[l].terminated, res[l].truncated);
-            }
-        };
-        let StepBuffers { obs, reward, terminated, truncated, info } = out;
+        let part = Part { cars: &mut self.cars, actions, out };
         match &self.pool {
-            Some(pool) if self.cars.len() >= PARALLEL_THRESHOLD => pool.install(|| {
-                self.cars
-                    .par_chunks_mut(LANES)
-                    .zip(actions.par_chunks(2 * LANES))
-                    .zip(obs.par_chunks_mut(d * LANES))
-                    .zip(info.par_chunks_mut(INFO_DIM * LANES))
-                    .zip(
-                        reward
-                            .par_chunks_mut(LANES)
-                            .zip(terminated.par_chunks_mut(LANES))
-                            .zip(truncated.par_chunks_mut(LANES)),
-                    )
-                    .with_min_len(MIN_CARS_PER_TASK / LANES)
-                    .for_each(|((((cars, a), o), inf), ((r, te), tr))| group(cars, a, o, inf, r, te, tr))
-            }),
-            _ => {
-                for (((((cars, a), o), inf), r), (te, tr)) in self
-                    .cars
-                    .chunks_mut(LANES)
-                    .zip(actions.chunks(2 * LANES))
-                    .zip(obs.chunks_mut(d * LANES))
-                    .zip(info.chunks_mut(INFO_DIM * LANES))
-                    .zip(reward.chunks_mut(LANES))
-                    .zip(terminated.chunks_mut(LANES).zip(truncated.chunks_mut(LANES)))
-                {
-                    group(cars, a, o, inf, r, te, tr);
-                }
+            Some(pool) if part.cars.len() >= PARALLEL_THRESHOLD => {
+                let threads = pool.current_num_threads();
+                pool.install(|| part.step_threads(0, threads, self.obs_dim))
             }
+            _ => part.step_serial(self.obs_dim),
         }
         Ok(())
     }
