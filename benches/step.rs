@@ -90,18 +90,21 @@ fn env_period(c: &mut Criterion) {
     g.finish();
 }
 
-/// A whole batch step on one thread: env-steps/s without Python.
+/// A whole batch step on one thread, force and gain mode: env-steps/s without Python.
 fn batch(c: &mut Criterion) {
     let mut g = c.benchmark_group("batch_step");
-    for n in [16usize, 256, 4096] {
-        let cfg = EnvConfig::default();
+    for (mode, n) in
+        [ActionMode::Force, ActionMode::Gain].into_iter().flat_map(|m| [(m, 16), (m, 256), (m, 4096)])
+    {
+        let cfg = EnvConfig { action_mode: mode, ..EnvConfig::default() };
         let d = cfg.obs_dim();
         let mut batch = Batch::new(cfg, n, 1, 0).expect("batch");
         let actions: Vec<f64> = (0..2 * n).map(|k| ((k % 7) as f64 - 3.0) / 10.0).collect();
         let (mut obs, mut rew) = (vec![0.0f32; n * d], vec![0.0; n]);
         let (mut te, mut tr, mut info) = (vec![false; n], vec![false; n], vec![0.0; n * INFO_DIM]);
         g.throughput(Throughput::Elements(n as u64));
-        g.bench_with_input(BenchmarkId::from_parameter(n), &n, |b, _| {
+        let name = if mode == ActionMode::Gain { "gain" } else { "force" };
+        g.bench_with_input(BenchmarkId::new(name, n), &n, |b, _| {
             b.iter(|| {
                 let out = StepBuffers {
                     obs: &mut obs,

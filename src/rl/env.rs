@@ -500,9 +500,9 @@ pub struct EnvCar {
     fault: Fault,
     car: Car,
     preview: Option<Preview>,
-    /// The gain-mode law (`None` in force mode: its fractional memories, 3.2 kB at the
-    /// defaults, are not allocated).
-    law: Option<SlidingModeLaw>,
+    /// The gain-mode law (`None` in force mode: neither it, 688 bytes, nor its fractional
+    /// memories, 3.2 kB at the defaults, are allocated).
+    law: Option<Box<SlidingModeLaw>>,
     /// The residual base controller ([`EnvConfig::residual_on`]).
     base: Option<Box<dyn Controller>>,
     last_action: [f64; 2],
@@ -539,7 +539,7 @@ impl EnvCar {
     pub fn new(cfg: Arc<EnvConfig>, seed: u64) -> Result<Self> {
         cfg.validate()?;
         let law = match cfg.action_mode {
-            ActionMode::Gain => Some(SlidingModeLaw::new(cfg.gain_law, cfg.control_period())?),
+            ActionMode::Gain => Some(Box::new(SlidingModeLaw::new(cfg.gain_law, cfg.control_period())?)),
             ActionMode::Force => None,
         };
         EnvCar::with_law(cfg, seed, law)
@@ -548,11 +548,11 @@ impl EnvCar {
     /// A car of this car's environment, reset with `seed`: what [`EnvCar::new`] gives, but
     /// sharing this car's gain-law weights (the batch's cars hold one copy of them).
     pub fn sibling(&self, seed: u64) -> Result<Self> {
-        EnvCar::with_law(self.cfg.clone(), seed, self.law.as_ref().map(SlidingModeLaw::fresh))
+        EnvCar::with_law(self.cfg.clone(), seed, self.law.as_ref().map(|l| Box::new(l.fresh())))
     }
 
     /// A car of `cfg` (validated) with the gain-mode law `law` (in its fresh state).
-    fn with_law(cfg: Arc<EnvConfig>, seed: u64, law: Option<SlidingModeLaw>) -> Result<Self> {
+    fn with_law(cfg: Arc<EnvConfig>, seed: u64, law: Option<Box<SlidingModeLaw>>) -> Result<Self> {
         let road = cfg.road.clone();
         let fault = cfg.fault;
         let car = Car::new(cfg.params.clone(), &road, fault, cfg.dt, seed)?;
@@ -643,7 +643,7 @@ impl EnvCar {
         }
         let mut law = SlidingModeLaw::new(cfg.gain_law, cfg.control_period()).map_err(corrupt)?;
         law.load_state(r)?;
-        let law = (cfg.action_mode == ActionMode::Gain).then_some(law);
+        let law = (cfg.action_mode == ActionMode::Gain).then(|| Box::new(law));
         let mut base = cfg.build_base().map_err(corrupt)?;
         if r.bool()? != base.is_some() {
             return Err(corrupt("a residual base controller that does not match the configuration"));
