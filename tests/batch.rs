@@ -282,3 +282,33 @@ fn lock_step_groups_match_cars_stepped_one_by_one() {
     }
     assert!(terminated > 0 && ends > terminated, "{terminated} terminations, {ends} ends");
 }
+
+/// A car built with `EnvCar::sibling` (as `Batch::new` builds cars 1..N, sharing car 0's
+/// gain-law weights) steps and saves bit for bit like one built alone, before and after steps,
+/// in both modes (force mode builds no law but still writes a fresh law's state).
+#[test]
+fn sibling_cars_step_and_save_like_cars_built_alone() {
+    let save = |car: &EnvCar| {
+        let mut w = halfcar::snapshot::Writer::new();
+        car.save(&mut w);
+        w.into_bytes()
+    };
+    for mode in [ActionMode::Force, ActionMode::Gain] {
+        let cfg = Arc::new(config(mode));
+        let first = EnvCar::new(cfg.clone(), 3).unwrap();
+        let mut alone = EnvCar::new(cfg.clone(), 11).unwrap();
+        let mut sibling = first.sibling(11).unwrap();
+        assert_eq!(save(&alone), save(&sibling), "{mode:?} fresh");
+        for step in 0..120 {
+            let a = [action(step, 0, 0), action(step, 0, 1)];
+            let (x, y) = (alone.step_autoreset(a), sibling.step_autoreset(a));
+            assert_eq!(x.reward.to_bits(), y.reward.to_bits(), "{mode:?} step {step}");
+            assert_eq!((x.terminated, x.truncated), (y.terminated, y.truncated));
+        }
+        assert_eq!(save(&alone), save(&sibling), "{mode:?} after 120 steps");
+        let bytes = save(&alone);
+        let mut r = halfcar::snapshot::Reader::new(&bytes);
+        let loaded = EnvCar::load(cfg.clone(), &mut r).unwrap();
+        assert_eq!(save(&loaded), save(&alone), "{mode:?} reloaded");
+    }
+}
