@@ -73,7 +73,7 @@ from . import _registration
 from . import evaluate as ev
 from . import scenarios as _scenarios
 from ._core import CONTROLLER_NAMES, FAULT_KIND_NAMES, INDICATORS
-from .executor import Executor, LocalExecutor, chunks, get_executor
+from .executor import Executor, LocalExecutor, chunks, using
 from .policies import ConstantGainPolicy, RbfGainScheduler, ReferencePolicy, SkyhookPolicy
 from .scenarios import Scenario, Suite
 
@@ -355,13 +355,11 @@ def _mean_cost(
     spec: Any, period: float, seeds: Sequence[int], overrides: Mapping[str, Any], threads: int | None = None
 ) -> dict[str, float]:
     mode = str(overrides.get("action_mode", "force"))
-    if threads is not None:
-        overrides = {**overrides, "num_threads": threads}
     runs = ev.run_env(
         spec,
         [(_tuning_scenario(), list(seeds))],
         control_period=period,
-        env_overrides=dict(overrides),
+        env_overrides=ev.with_threads(overrides, threads),
         env_id=env_id_of(mode),
     )[0]
     return {m: float(np.mean([r[m] for r in runs])) for m in ("cost", *INDICATORS)}
@@ -736,13 +734,12 @@ class _Task:
 def _run_task(t: _Task) -> list[dict[str, Any]] | str:
     """The task's per-run rows, or why an agent could not run (a baseline's error is raised)."""
     e, sr = t.entry, t.suite
-    over = dict(e.env_overrides) if t.threads is None else {**e.env_overrides, "num_threads": t.threads}
     try:
         results = ev.run_env(
             e.spec,
             [(sc, sr.seeds) for sc in sr.scenarios],
             control_period=t.period,
-            env_overrides=over,
+            env_overrides=ev.with_threads(e.env_overrides, t.threads),
             env_id=e.env_id,
         )
     except ValueError as err:
@@ -805,97 +802,71 @@ def run(
             :class:`~halfcar_gym.executor.Executor`; the numbers are the same on every executor.
     """
     t0 = time.perf_counter()
-    own = not hasattr(executor, "map")
-    ex = get_executor(executor)
-    try:
-        return _run(
-            ex, suites, periods, seeds, duration, quick, policies, agents, const_gain_grid_size,
-            tuning_seeds, cache_dir, series, progress, t0,
-        )  # fmt: skip
-    finally:
-        if own:
-            ex.close()
-
-
-def _run(
-    ex: Executor,
-    suites: Sequence[str | Suite],
-    periods: Sequence[float],
-    seeds: Sequence[int] | None,
-    duration: float | None,
-    quick: bool,
-    policies: Sequence[str] | None,
-    agents: Any,
-    const_gain_grid_size: int,
-    tuning_seeds: Sequence[int],
-    cache_dir: str | Path | None,
-    series: bool,
-    progress: bool,
-    t0: float,
-) -> BenchmarkResult:
-    periods = [float(p) for p in periods]
-    if not periods or any(not (p > 0 and math.isfinite(p)) for p in periods):
-        raise ValueError(f"periods = {periods}: expected control periods > 0 (s)")
-    runs_on = _prepare_suites(suites, seeds, duration, quick)
-    if policies is None:
-        names = [p for p in DEFAULT_POLICIES if p != "lqr" or "lqr" in CONTROLLER_NAMES]
-    else:
-        names = list(dict.fromkeys(policies))
-    agent_list, failed = agent_entries(agents)
-    # Validate the names before any long run.
-    baseline_entries([n for n in names if n != "const_gain"])
-
-    cache = None if cache_dir is None else Path(cache_dir) / _GRID_FILE
-    entries_by_period: dict[float, list[Entry]] = {}
-    const: dict[float, dict[str, Any]] = {}
-    for p in periods:
-        cg = None
-        if "const_gain" in names:
-            const[p] = const_gain_grid(
-                p, grid=const_gain_grid_size, seeds=tuning_seeds, cache=cache, executor=ex
-            )
-            cg = tuple(const[p]["best"])
-        es = baseline_entries(names, cg)  # type: ignore[arg-type]
-        for e in es:
-            if e.label.startswith("const_gain("):
-                e.kind, e.period = "const", p
-        entries_by_period[p] = es
-
-    # Table order: baselines (each period's const gain in its place), then agents.
-    entries: list[Entry] = []
-    for p in periods:
-        for e in entries_by_period[p]:
-            if not any(x.label == e.label and x.kind == e.kind and x.period == e.period for x in entries):
-                entries.append(e)
-    entries += agent_list
-
-    todo = [(p, e) for p in periods for e in entries_by_period[p] + agent_list]
-    tasks: list[_Task] = []
-    not_run: dict[tuple[str, float], str] = {}
-    for p, e in todo:
-        if e.kind == "agent" and abs(e.period - p) > 1e-12:  # type: ignore[operator]
-            not_run[(e.label, p)] = f"agent's control period is {e.period * 1e3:g} ms"  # type: ignore[operator]
+    with using(executor) as ex:
+        periods = [float(p) for p in periods]
+        if not periods or any(not (p > 0 and math.isfinite(p)) for p in periods):
+            raise ValueError(f"periods = {periods}: expected control periods > 0 (s)")
+        runs_on = _prepare_suites(suites, seeds, duration, quick)
+        if policies is None:
+            names = [p for p in DEFAULT_POLICIES if p != "lqr" or "lqr" in CONTROLLER_NAMES]
         else:
-            tasks += [_Task(e, p, part, ex.threads_per_task) for sr in runs_on for part in _task_parts(sr)]
-    bar = _progress(len(tasks), progress)
-    try:
-        # Longest first (control periods × cars), so that parallel workers finish together; the
-        # outcomes go back to the tasks' order, so the results do not depend on it.
-        order = sorted(range(len(tasks)), key=lambda i: -tasks[i].steps)
-        done = ex.map(_run_task, [tasks[i] for i in order], progress=None if bar is None else bar.update)
-        outcomes: list[Any] = [None] * len(tasks)
-        for i, out in zip(order, done, strict=True):
-            outcomes[i] = out
-    finally:
-        if bar is not None:
-            bar.close()
-    runs: list[dict[str, Any]] = []
-    for t, out in zip(tasks, outcomes, strict=True):
-        if isinstance(out, str):
-            not_run.setdefault((t.entry.label, t.period), out)
-    for t, out in zip(tasks, outcomes, strict=True):
-        if not isinstance(out, str) and (t.entry.label, t.period) not in not_run:
-            runs += out
+            names = list(dict.fromkeys(policies))
+        agent_list, failed = agent_entries(agents)
+        # Validate the names before any long run.
+        baseline_entries([n for n in names if n != "const_gain"])
+
+        cache = None if cache_dir is None else Path(cache_dir) / _GRID_FILE
+        entries_by_period: dict[float, list[Entry]] = {}
+        const: dict[float, dict[str, Any]] = {}
+        for p in periods:
+            cg = None
+            if "const_gain" in names:
+                const[p] = const_gain_grid(
+                    p, grid=const_gain_grid_size, seeds=tuning_seeds, cache=cache, executor=ex
+                )
+                cg = tuple(const[p]["best"])
+            es = baseline_entries(names, cg)  # type: ignore[arg-type]
+            for e in es:
+                if e.label.startswith("const_gain("):
+                    e.kind, e.period = "const", p
+            entries_by_period[p] = es
+
+        # Table order: baselines (each period's const gain in its place), then agents.
+        entries: list[Entry] = []
+        for p in periods:
+            for e in entries_by_period[p]:
+                if not any(x.label == e.label and x.kind == e.kind and x.period == e.period for x in entries):
+                    entries.append(e)
+        entries += agent_list
+
+        todo = [(p, e) for p in periods for e in entries_by_period[p] + agent_list]
+        tasks: list[_Task] = []
+        not_run: dict[tuple[str, float], str] = {}
+        for p, e in todo:
+            if e.kind == "agent" and abs(e.period - p) > 1e-12:  # type: ignore[operator]
+                not_run[(e.label, p)] = f"agent's control period is {e.period * 1e3:g} ms"  # type: ignore[operator]
+            else:
+                parts = [part for sr in runs_on for part in _task_parts(sr)]
+                tasks += [_Task(e, p, part, ex.threads_per_task) for part in parts]
+        bar = _progress(len(tasks), progress)
+        try:
+            # Longest first (control periods × cars), so that parallel workers finish together; the
+            # outcomes go back to the tasks' order, so the results do not depend on it.
+            order = sorted(range(len(tasks)), key=lambda i: -tasks[i].steps)
+            done = ex.map(_run_task, [tasks[i] for i in order], progress=None if bar is None else bar.update)
+            outcomes: list[Any] = [None] * len(tasks)
+            for i, out in zip(order, done, strict=True):
+                outcomes[i] = out
+        finally:
+            if bar is not None:
+                bar.close()
+        runs: list[dict[str, Any]] = []
+        for t, out in zip(tasks, outcomes, strict=True):
+            if isinstance(out, str):
+                not_run.setdefault((t.entry.label, t.period), out)
+        for t, out in zip(tasks, outcomes, strict=True):
+            if not isinstance(out, str) and (t.entry.label, t.period) not in not_run:
+                runs += out
 
     rows = _aggregate(runs, entries, runs_on, periods)
     from . import __version__

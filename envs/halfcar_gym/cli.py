@@ -285,7 +285,19 @@ def benchmark_cmd(args: argparse.Namespace) -> int:
         agents = _csv_list(agents)
     policies = None if args.policies is None else _csv_list(args.policies)
     with get_executor(args.executor, address=args.ray_address) as ex:
-        result = _benchmark_run(benchmark, args, suites, agents, policies, ex)
+        result = benchmark.run(
+            suites,
+            periods=args.periods,
+            seeds=None if args.seeds is None else list(range(args.seeds)),
+            duration=args.duration,
+            quick=args.quick,
+            policies=policies,
+            agents=agents,
+            cache_dir=args.out,
+            series=not args.no_figures,
+            progress=not args.no_progress,
+            executor=ex,
+        )
     benchmark.write(result, args.out, figures=not args.no_figures)
     print(result.main_tables())
     print(
@@ -293,24 +305,6 @@ def benchmark_cmd(args: argparse.Namespace) -> int:
         f"in {time.perf_counter() - t0:.1f} s ({args.executor} executor)"
     )
     return 0
-
-
-def _benchmark_run(
-    benchmark: Any, args: argparse.Namespace, suites: Any, agents: Any, policies: Any, ex: Any
-):
-    return benchmark.run(
-        suites,
-        periods=args.periods,
-        seeds=None if args.seeds is None else list(range(args.seeds)),
-        duration=args.duration,
-        quick=args.quick,
-        policies=policies,
-        agents=agents,
-        cache_dir=args.out,
-        series=not args.no_figures,
-        progress=not args.no_progress,
-        executor=ex,
-    )
 
 
 #: ``--algo`` choices (halfcar_gym.training.ALGOS; repeated so that --help needs no import).
@@ -519,9 +513,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     w.add_argument("--max-concurrent", type=int, default=0, help="trials at once (default: as CPUs allow)")
     w.add_argument("--full-benchmark", action="store_true", help="the full benchmark afterwards, not --quick")
     w.add_argument("--no-benchmark", action="store_true", help="skip the benchmark of the trained agents")
-    w.add_argument(
-        "--ray-address", default=None, help="a running Ray cluster (default $RAY_ADDRESS or a local Ray)"
-    )
+    add_executor_args(w, executor=False)
     args = ap.parse_args(argv)
     if getattr(args, "seeds", None) is not None and args.seeds < 1:
         ap.error(f"--seeds {args.seeds}: expected >= 1")

@@ -711,33 +711,36 @@ def evaluate(
     resolved = [(k, resolve(p)) for k, p in items]
     seed_list = None if seeds is None else [int(s) for s in seeds]
 
-    from .executor import get_executor
+    from .executor import using
 
-    own = not hasattr(executor, "map")
-    ex = get_executor(executor)
-    threads = workers if ex.threads_per_task is None else ex.threads_per_task
-    tasks = [
-        _EvalTask(label, pol, sc, seed_list or [int(s) for s in sc.seeds], duration, control_period,
-                  env_control_period, None if env_overrides is None else dict(env_overrides), threads)
-        for label, pol in resolved
-        for sc in scenarios
-    ]  # fmt: skip
-    sizes = {len(t.seeds) for t in tasks}
-    per_task = sizes.pop() if len(sizes) == 1 else None
-    try:
+    with using(executor) as ex:
+        threads = workers if ex.threads_per_task is None else ex.threads_per_task
+        tasks = [
+            _EvalTask(label, pol, sc, seed_list or [int(s) for s in sc.seeds], duration, control_period,
+                      env_control_period, None if env_overrides is None else dict(env_overrides), threads)
+            for label, pol in resolved
+            for sc in scenarios
+        ]  # fmt: skip
+        sizes = {len(t.seeds) for t in tasks}
+        per_task = sizes.pop() if len(sizes) == 1 else None
         done = ex.map(
             _run_eval_task,
             tasks,
             progress=None if progress is None or per_task is None else (lambda k: progress(k * per_task)),
         )
-    finally:
-        if own:
-            ex.close()
     if progress is not None and per_task is None:
         progress(sum(len(t.seeds) for t in tasks))
     runs = [r for rs in done for r in rs]
     rows = _aggregate(runs, labels, [sc.name for sc in scenarios], suite_name, baseline)
     return Table(rows=rows, runs=runs, policies=labels, baseline=baseline)
+
+
+def with_threads(env_overrides: Mapping[str, Any] | None, threads: int | None) -> dict[str, Any]:
+    """``env_overrides`` with the vector env's ``num_threads`` set (unchanged for None)."""
+    over = dict(env_overrides or {})
+    if threads is not None:
+        over["num_threads"] = threads
+    return over
 
 
 @dataclass
@@ -760,15 +763,12 @@ def _run_eval_task(t: _EvalTask) -> list[dict[str, Any]]:
         jobs = [(t.scenario, t.policy, s) for s in t.seeds]
         results = run_named(jobs, duration=t.duration, control_period=t.control_period, workers=t.threads)
     else:
-        over = t.env_overrides
-        if t.threads is not None:
-            over = {**(over or {}), "num_threads": t.threads}
         results = run_env(
             t.policy,
             [(t.scenario, t.seeds)],
             control_period=t.env_control_period,
             duration=t.duration,
-            env_overrides=over,
+            env_overrides=with_threads(t.env_overrides, t.threads),
         )[0]
     return [
         {"policy": t.label, "scenario": t.scenario.name, "seed": s, **m}

@@ -15,7 +15,8 @@ one machine and on a cluster.
 from __future__ import annotations
 
 import os
-from collections.abc import Callable, Iterable, Sequence
+from collections.abc import Callable, Iterable, Iterator, Sequence
+from contextlib import contextmanager
 from typing import Any, Protocol, TypeVar
 
 T = TypeVar("T")
@@ -166,14 +167,29 @@ def get_executor(executor: Executor | str | None = None, *, address: str | None 
     return executor
 
 
-def add_executor_args(parser: Any) -> None:
-    """``--executor {local,ray}`` and ``--ray-address`` on an argparse parser."""
-    parser.add_argument(
-        "--executor",
-        choices=EXECUTORS,
-        default="local",
-        help="where the tasks run: here one after another, or as Ray tasks (pip install 'halfcar-gym[ray]')",
-    )
+@contextmanager
+def using(executor: Executor | str | None = None) -> Iterator[Executor]:
+    """:func:`get_executor` for a ``with`` block: an executor made here from a name is closed at
+    its end, one passed in is left open for its owner."""
+    ex = get_executor(executor)
+    try:
+        yield ex
+    finally:
+        if ex is not executor:
+            ex.close()
+
+
+def add_executor_args(parser: Any, *, executor: bool = True) -> None:
+    """``--executor {local,ray}`` (unless ``executor=False``) and ``--ray-address`` on an
+    argparse parser."""
+    if executor:
+        parser.add_argument(
+            "--executor",
+            choices=EXECUTORS,
+            default="local",
+            help="where the tasks run: here one after another, or as Ray tasks "
+            "(pip install 'halfcar-gym[ray]')",
+        )
     parser.add_argument(
         "--ray-address",
         default=None,

@@ -37,7 +37,7 @@ from typing import Any
 import numpy as np
 
 from ._core import INDICATORS, Fault, Road
-from .executor import add_executor_args, chunks, get_executor
+from .executor import LocalExecutor, add_executor_args, chunks, get_executor, using
 
 if sys.version_info >= (3, 11):
     import tomllib
@@ -148,20 +148,15 @@ class Objective:
 
     def __call__(self, X: np.ndarray) -> np.ndarray:
         X = np.atleast_2d(np.asarray(X, dtype=float))
-        ex = self.executor
-        if ex is None or ex.workers <= 1:
-            res = _run_candidates(
-                (self.scenario, dict(self.fixed), tuple(self.variables), X, list(self.seeds), self.workers)
-            )
-        else:
-            # One chunk of candidates per worker; each car's run is independent of its batch, so
-            # the numbers do not depend on the chunking.
-            threads = ex.threads_per_task
-            tasks = [
-                (self.scenario, dict(self.fixed), tuple(self.variables), X[idx], list(self.seeds), threads)
-                for idx in chunks(range(len(X)), ex.workers)
-            ]
-            res = [m for part in ex.map(_run_candidates, tasks) for m in part]
+        # One chunk of candidates per worker (locally one chunk); each car's run is independent of
+        # its batch, so the numbers do not depend on the chunking.
+        ex = self.executor or LocalExecutor()
+        threads = self.workers if ex.threads_per_task is None else ex.threads_per_task
+        tasks = [
+            (self.scenario, dict(self.fixed), tuple(self.variables), X[idx], list(self.seeds), threads)
+            for idx in chunks(range(len(X)), ex.workers)
+        ]
+        res = [m for part in ex.map(_run_candidates, tasks) for m in part]
         k = len(self.seeds)
         self.evaluated += len(X)
         return np.array([self.score(res[i * k : (i + 1) * k]) for i in range(len(X))])
@@ -221,9 +216,13 @@ def tune(
     generation's population runs, in one chunk per worker; the result does not depend on it.
     Needs pymoo (``pip install halfcar-gym[bench]``)."""
     try:
-        import pymoo  # noqa: F401
+        from pymoo.algorithms.soo.nonconvex.ga import GA
+        from pymoo.algorithms.soo.nonconvex.pso import PSO
+        from pymoo.core.problem import Problem
+        from pymoo.optimize import minimize
     except ImportError as e:  # pragma: no cover - depends on the extra
         raise ImportError("tuning needs pymoo: pip install 'halfcar-gym[bench]'") from e
+    from ._core import controller_defaults
 
     algo_name, _ = BASELINES[name] if name in BASELINES else (None, None)
     if algo_name is None:
@@ -234,69 +233,46 @@ def tune(
     if unknown:
         raise ValueError(f"variables {unknown}: expected some of {list(bounds)}")
     fixed = dict(fixed or {})
-    own = not hasattr(executor, "map")
-    ex = get_executor(executor)
-    try:
-        return _tune(
-            name, algo_name, pop_size, generations, seeds, duration, seed, workers, variables, fixed, ex
+    with using(executor) as ex:
+        obj = objective(
+            name,
+            seeds=seeds,
+            duration=duration,
+            workers=workers,
+            variables=variables,
+            fixed=fixed,
+            executor=ex,
         )
-    finally:
-        if own:
-            ex.close()
+        lo = np.array([bounds[v][0] for v in variables])
+        hi = np.array([bounds[v][1] for v in variables])
 
+        class _P(Problem):
+            def __init__(self) -> None:
+                super().__init__(n_var=len(variables), n_obj=1, xl=lo, xu=hi)
 
-def _tune(
-    name: str,
-    algo_name: str,
-    pop_size: int,
-    generations: int,
-    seeds: Sequence[int],
-    duration: float,
-    seed: int,
-    workers: int | None,
-    variables: tuple[str, ...],
-    fixed: dict[str, Any],
-    ex: Any,
-) -> TuneResult:
-    from pymoo.algorithms.soo.nonconvex.ga import GA
-    from pymoo.algorithms.soo.nonconvex.pso import PSO
-    from pymoo.core.problem import Problem
-    from pymoo.optimize import minimize
+            def _evaluate(self, X, out, *args, **kwargs):
+                out["F"] = obj(X)
 
-    from ._core import controller_defaults
-
-    bounds = {**BOUNDS, **EXTRA_BOUNDS}
-    obj = objective(
-        name, seeds=seeds, duration=duration, workers=workers, variables=variables, fixed=fixed, executor=ex
-    )
-    lo = np.array([bounds[v][0] for v in variables])
-    hi = np.array([bounds[v][1] for v in variables])
-
-    class _P(Problem):
-        def __init__(self) -> None:
-            super().__init__(n_var=len(variables), n_obj=1, xl=lo, xu=hi)
-
-        def _evaluate(self, X, out, *args, **kwargs):
-            out["F"] = obj(X)
-
-    d = controller_defaults("smc")
-    d = {**d, **fixed}
-    x0 = np.array([d[v] if v in d else d[f"{v}_heave"] for v in variables])
-    rng = np.random.default_rng(seed)
-    init = lo + rng.random((pop_size, len(variables))) * (hi - lo)
-    init[0] = x0
-    algo = (
-        GA(pop_size=pop_size, sampling=init) if algo_name == "ga" else PSO(pop_size=pop_size, sampling=init)
-    )
-    t0 = time.perf_counter()
-    smc_j = float(obj(x0[None, :])[0])
-    res = minimize(_P(), algo, ("n_gen", generations), seed=seed, verbose=False)
-    wall = time.perf_counter() - t0
-    x = np.atleast_1d(res.X)
-    best = float(np.atleast_1d(res.F)[0])
-    if best > smc_j:  # pragma: no cover - elitism keeps x0
-        x, best = x0, smc_j
-    return TuneResult(name, {**fixed, **to_params(x, variables)}, best, smc_j, obj.evaluated, wall)
+        d = controller_defaults("smc")
+        d = {**d, **fixed}
+        x0 = np.array([d[v] if v in d else d[f"{v}_heave"] for v in variables])
+        rng = np.random.default_rng(seed)
+        init = lo + rng.random((pop_size, len(variables))) * (hi - lo)
+        init[0] = x0
+        algo = (
+            GA(pop_size=pop_size, sampling=init)
+            if algo_name == "ga"
+            else PSO(pop_size=pop_size, sampling=init)
+        )
+        t0 = time.perf_counter()
+        smc_j = float(obj(x0[None, :])[0])
+        res = minimize(_P(), algo, ("n_gen", generations), seed=seed, verbose=False)
+        wall = time.perf_counter() - t0
+        x = np.atleast_1d(res.X)
+        best = float(np.atleast_1d(res.F)[0])
+        if best > smc_j:  # pragma: no cover - elitism keeps x0
+            x, best = x0, smc_j
+        return TuneResult(name, {**fixed, **to_params(x, variables)}, best, smc_j, obj.evaluated, wall)
 
 
 def write_baselines(results: Sequence[TuneResult], path: Any = None) -> str:
