@@ -377,7 +377,8 @@ def train(
     kw["observe_force"] = with_faults if observe_force is None else bool(observe_force)
     if with_faults:
         kw["faults"] = curriculum_sampler(exclude_kinds)
-    if action_mode == "force":
+    if action_mode == "force" and not (env_kwargs or {}).get("residual_on"):
+        # A residual's unit is residual_scale (default 0.25, the same ±750 N); action_scale stays 1.
         kw.update(FORCE_ENV_KWARGS.get(algo, {}))
     kw.update(env_kwargs or {})
     out = Path(out) if out is not None else Path("runs") / f"{algo}-{action_mode}-{faults}-s{seed}"

@@ -308,8 +308,10 @@ pub struct EnvConfig {
     pub observe_force: bool,
     /// Whether going beyond the travel limit ends the episode.
     pub terminate_on_travel: bool,
-    /// Largest switching gains `[heave (m/s^(2+α)), pitch (rad/s^(2+α))]` of gain mode (the
-    /// Python front defaults it to [`gain_band`] at the env's control period).
+    /// Largest switching gains `[heave (m/s^(2+α)), pitch (rad/s^(2+α))]` of gain mode. The
+    /// default is [`gain_band`] of the default law at the default control period (10 ms); after
+    /// changing `dt`, `control_steps` or `gain_law`, [`EnvConfig::with_gain_band`] recomputes it
+    /// (the Python front does so whenever `k_max` is not given).
     pub k_max: [f64; 2],
     /// What gain mode's action schedules.
     pub gain_schedule: GainSchedule,
@@ -334,6 +336,11 @@ pub struct EnvConfig {
 
 impl Default for EnvConfig {
     fn default() -> Self {
+        let gain_law = ControllerConfig::defaults(ControllerKind::Fosmc).sliding;
+        let (dt, control_steps) = (1e-3, 10);
+        // The default law's ε·T at 10 ms is far inside GAIN_LOOP_BOUND (a unit test checks it).
+        let k_max =
+            gain_band(&gain_law, control_steps as f64 * dt).expect("the default law has a band at 10 ms");
         EnvConfig {
             params: Params::default(),
             road: RoadSpec::Iso8608 {
@@ -344,8 +351,8 @@ impl Default for EnvConfig {
                 two_sided: false,
             },
             fault: Fault::default(),
-            dt: 1e-3,
-            control_steps: 10,
+            dt,
+            control_steps,
             max_episode_steps: 1000,
             action_mode: ActionMode::Force,
             reward: RewardWeights::default(),
@@ -355,10 +362,10 @@ impl Default for EnvConfig {
             observe_state: false,
             observe_force: false,
             terminate_on_travel: true,
-            k_max: [10.0, 5.0],
+            k_max,
             gain_schedule: GainSchedule::Gains,
             damper_cancel_max: DEFAULT_DAMPER_CANCEL_MAX,
-            gain_law: ControllerConfig::defaults(ControllerKind::Fosmc).sliding,
+            gain_law,
             residual_on: None,
             residual_scale: 0.25,
             action_scale: 1.0,
@@ -369,6 +376,13 @@ impl Default for EnvConfig {
 }
 
 impl EnvConfig {
+    /// This config with `k_max` set to [`gain_band`] of its own `gain_law` at its own control
+    /// period (`dt · control_steps`); an error naming `control_period` where the law has no band.
+    pub fn with_gain_band(mut self) -> Result<Self> {
+        self.k_max = gain_band(&self.gain_law, self.control_period())?;
+        Ok(self)
+    }
+
     /// Check every field.
     pub fn validate(&self) -> Result<()> {
         self.params.validate()?;
