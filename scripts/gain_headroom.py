@@ -25,6 +25,7 @@ import halfcar_gym as hg
 from halfcar_gym import _registration
 from halfcar_gym import evaluate as ev
 from halfcar_gym import gain_constants as gc
+from halfcar_gym import gain_search as gs
 from halfcar_gym import scenarios as _scenarios
 from halfcar_gym.agents import load as load_agent
 from halfcar_gym.policies import ConstantGainPolicy, RbfGainScheduler, ReferencePolicy
@@ -79,6 +80,13 @@ def main() -> None:
         default=",".join(GAIN_AGENTS),
         help="comma-separated gain-mode agents (shipped names or run folders; default the shipped ones)",
     )
+    ap.add_argument(
+        "--search",
+        action="store_true",
+        help="also the schedule of each action set searched by CMA-ES on the training seeds "
+        "(halfcar_gym.gain_search; ~10 min per action set on 2 cores)",
+    )
+    ap.add_argument("--generations", type=int, default=30, help="CMA-ES generations of --search")
     args = ap.parse_args()
     t0 = time.time()
     J = jobs(args.cars, args.cars_random)
@@ -108,6 +116,18 @@ def main() -> None:
             f"constant, train-chosen ({schedule})",
             lambda s, pol=pol: costs(pol, J[s], "gain", pol.env_kwargs),
         )
+        if args.search:
+            found = gs.search_schedule(schedule, start=choice.action, generations=args.generations)
+            notes.append(
+                f"searched schedule ({schedule}): CMA-ES from the train-chosen constant, "
+                f"{found.evaluations} candidates, search score {found.start_score:.4f} -> {found.score:.4f} "
+                f"(seeds {list(found.seeds)}, 5 s runs); weights {np.round(found.weights, 3).tolist()}"
+            )
+            sched = found.policy()
+            add(
+                f"schedule searched by CMA-ES ({schedule}, state feedback)",
+                lambda s, p=sched: costs(p, J[s], "gain", p.env_kwargs),
+            )
         clair = {}
         for s in SUITES:
             # In-sample: chosen on the very cars it is scored on (all scenarios share the seeds).

@@ -78,7 +78,11 @@ class _ActionTable:
 SuiteSpec = str | tuple[str, Sequence[Scenario]]
 
 
-def _jobs(suites: Sequence[SuiteSpec], seeds: Sequence[int] | None) -> list[tuple[str, Scenario, list[int]]]:
+def suite_jobs(
+    suites: Sequence[SuiteSpec], seeds: Sequence[int] | None
+) -> list[tuple[str, Scenario, list[int]]]:
+    """``(suite name, scenario, seeds)`` per scenario of ``suites`` (``seeds``: default each
+    scenario's own)."""
     out = []
     for spec in suites:
         name, scs = (spec, list(_scenarios.load(spec))) if isinstance(spec, str) else (spec[0], list(spec[1]))
@@ -109,7 +113,8 @@ def _costs(
     return out
 
 
-def _passive(jobs: list[tuple[str, Scenario, list[int]]], period: float) -> np.ndarray:
+def passive_costs(jobs: list[tuple[str, Scenario, list[int]]], period: float) -> np.ndarray:
+    """Passive cost per control period of every job's seeds, ``(jobs, seeds padded with NaN)``."""
     width = max(len(s) for _, _, s in jobs)
     out = np.full((len(jobs), width), np.nan)
     for j, (_, sc, seeds) in enumerate(jobs):
@@ -177,10 +182,10 @@ def train_chosen_constant(
     passive cost) on ``seeds``, every suite's scenarios with their faults (see the module docs).
     ``suites``: names, or ``(name, scenarios)`` pairs; ``duration``: s per run instead of the
     scenarios' own."""
-    jobs = _jobs(suites, seeds)
+    jobs = suite_jobs(suites, seeds)
     if duration is not None:
         jobs = [(n, replace(sc, duration=float(duration)), s) for n, sc, s in jobs]
-    passive = _passive(jobs, period)
+    passive = passive_costs(jobs, period)
     names = [n for n, _, _ in jobs]
 
     def ratios(c: np.ndarray) -> dict[str, np.ndarray]:
@@ -220,11 +225,11 @@ def clairvoyant_constants(
     """Per scenario of ``suite``: the constant of ``schedule`` with the least mean cost on the
     seeds it is scored on (``seeds``, default the scenario's own): an in-sample bound."""
     out = {}
-    for name, sc, ss in _jobs([suite], seeds):
+    for name, sc, ss in suite_jobs([suite], seeds):
         if duration is not None:
             sc = replace(sc, duration=float(duration))
         job = [(name, sc, ss)]
-        passive = float(np.nanmean(_passive(job, period)))
+        passive = float(np.nanmean(passive_costs(job, period)))
 
         def score(c: np.ndarray, job=job, passive=passive) -> np.ndarray:
             return np.nanmean(_costs(c, job, period, schedule), axis=(1, 2)) / passive

@@ -272,3 +272,89 @@ class ConstantGainPolicy:
 
     def __repr__(self) -> str:
         return "ConstantGainPolicy(gains=(" + ", ".join(f"{v:g}" for v in self.gains) + "))"
+
+
+class FeatureGainSchedule:
+    """A causal state-feedback gain schedule of gain mode: ``a = clip(W · [1, f / scale], -1, 1)``,
+    per car and step, over the observation features :data:`FEATURES` (the sliding surfaces'
+    magnitudes and reaching products, the body rates) divided by ``scales``. ``weights`` is
+    ``(A, 1 + len(FEATURES))`` for A = 2 (``gain_schedule="gains"``) or 4 (``"gains_damper"``);
+    its first column alone is a constant action (:class:`ConstantGainPolicy`). It reads only the
+    observation of the gain env (default layout, no extra observation options).
+
+    Raises ValueError on a weight matrix of the wrong shape or non-finite entries, or scales that
+    are not positive."""
+
+    #: Observation features the schedule reads, ``|x|`` or a product of two observations.
+    FEATURES: tuple[str, ...] = (
+        "|s_heave|",
+        "|s_pitch|",
+        "s_heave*s_dot_heave",
+        "s_pitch*s_dot_pitch",
+        "|heave_rate|",
+        "|pitch_rate|",
+    )
+    #: Where the features' observations sit in the gain env's observation (``obs_names``).
+    _INDEX = {
+        "heave_rate": 0,
+        "pitch_rate": 1,
+        "s_heave": 12,
+        "s_pitch": 13,
+        "s_dot_heave": 14,
+        "s_dot_pitch": 15,
+    }
+
+    def __init__(self, weights: Any, scales: Sequence[float]):
+        w = np.asarray(weights, dtype=np.float64)
+        f = len(self.FEATURES)
+        if w.ndim != 2 or w.shape[0] not in (2, 4) or w.shape[1] != 1 + f or not np.all(np.isfinite(w)):
+            raise ValueError(
+                f"weights: shape {w.shape}, expected (2 or 4, {1 + f}) finite values "
+                f"(a bias and one weight per feature of {list(self.FEATURES)})"
+            )
+        s = np.asarray(scales, dtype=np.float64)
+        if s.shape != (f,) or not np.all(np.isfinite(s) & (s > 0)):
+            raise ValueError(f"scales = {scales!r}: expected {f} positive numbers, one per feature")
+        self.weights, self.scales = w, s
+        self.name = f"feature_gain_schedule({w.shape[0]} actions)"
+
+    @property
+    def env_kwargs(self) -> dict[str, Any]:
+        """``{"action_mode": "gain"}``, with ``"gain_schedule": "gains_damper"`` for 4 actions."""
+        if self.weights.shape[0] == 4:
+            return {"action_mode": "gain", "gain_schedule": "gains_damper"}
+        return {"action_mode": "gain"}
+
+    @classmethod
+    def features(cls, observation: np.ndarray) -> np.ndarray:
+        """The raw features :data:`FEATURES` of observations ``(N, D)``: ``(N, F)``."""
+        o = np.asarray(observation, dtype=np.float64)
+        i = cls._INDEX
+        return np.stack(
+            [
+                np.abs(o[:, i["s_heave"]]),
+                np.abs(o[:, i["s_pitch"]]),
+                o[:, i["s_heave"]] * o[:, i["s_dot_heave"]],
+                o[:, i["s_pitch"]] * o[:, i["s_dot_pitch"]],
+                np.abs(o[:, i["heave_rate"]]),
+                np.abs(o[:, i["pitch_rate"]]),
+            ],
+            axis=1,
+        )
+
+    def predict(
+        self,
+        observation: np.ndarray,
+        state: Any = None,
+        episode_start: np.ndarray | None = None,
+        deterministic: bool = True,
+    ) -> tuple[np.ndarray, Any]:
+        """float32 actions: ``(A,)`` for one observation ``(D,)``, ``(N, A)`` for ``(N, D)``."""
+        obs = np.asarray(observation)
+        one = obs.ndim == 1
+        f = self.features(obs[None, :] if one else obs) / self.scales
+        a = np.clip(self.weights[:, 0] + f @ self.weights[:, 1:].T, -1.0, 1.0).astype(np.float32)
+        return (a[0] if one else a), state
+
+    def __repr__(self) -> str:
+        return f"FeatureGainSchedule(weights={self.weights.tolist()}, scales={self.scales.tolist()})"
