@@ -406,6 +406,35 @@ def benchmark_cmd(args: argparse.Namespace) -> int:
 TRAIN_ALGOS = ("ppo", "ppo_lstm", "sac", "td3", "tqc")
 
 
+def _number(text: str) -> int | float | None:
+    """``text`` as an int or a float (``1e-4`` included, which YAML 1.1 reads as a string)."""
+    for kind in (int, float):
+        try:
+            return kind(text)
+        except ValueError:
+            pass
+    return None
+
+
+def _train_params(pairs: Sequence[str] | None) -> dict[str, Any]:
+    """``KEY:VALUE`` overrides of the YAML section (RL Zoo's ``-params``): VALUE a number, else
+    read as YAML (booleans, strings such as ``policy_kwargs:"dict(net_arch=[64, 64])"``)."""
+    import yaml
+
+    out: dict[str, Any] = {}
+    for pair in pairs or ():
+        key, sep, value = pair.partition(":")
+        if not sep or not key:
+            raise SystemExit(
+                f"halfcar-gym train: --params {pair!r}: expected KEY:VALUE, e.g. learning_rate:1e-4"
+            )
+        try:
+            out[key] = _number(value) if _number(value) is not None else yaml.safe_load(value)
+        except yaml.YAMLError as e:
+            raise SystemExit(f"halfcar-gym train: --params {pair!r}: VALUE is not YAML ({e})") from None
+    return out
+
+
 def train_cmd(args: argparse.Namespace, argv: Sequence[str] | None) -> int:
     from . import training
 
@@ -424,6 +453,7 @@ def train_cmd(args: argparse.Namespace, argv: Sequence[str] | None) -> int:
         observe_fault=args.observe_fault,
         observe_force=args.observe_force,
         env_kwargs=_train_env_kwargs(args),
+        hyperparams=_train_params(args.params),
         progress=not args.no_progress,
         command=" ".join(["halfcar-gym", *(sys.argv[1:] if argv is None else argv)]),
     )
@@ -699,6 +729,14 @@ def main(argv: Sequence[str] | None = None) -> int:
     )
     t.add_argument(
         "--history", type=int, default=None, help="observe the H previous observations too (default 0)"
+    )
+    t.add_argument(
+        "--params",
+        nargs="+",
+        metavar="KEY:VALUE",
+        default=None,
+        help="override the YAML's hyper-parameters (RL Zoo's -params), e.g. learning_rate:1e-4 "
+        "policy_kwargs:'dict(net_arch=dict(pi=[], vf=[64, 64]))'",
     )
     t.add_argument("--no-progress", action="store_true", help="no progress bar")
     w = sub.add_parser(

@@ -114,6 +114,7 @@ def test_train_help_and_bad_algo(capsys):
         "--seed",
         "--out",
         "--conf",
+        "--params",
         "--no-progress",
         "{ppo,ppo_lstm,sac,td3,tqc}",
     ]:
@@ -126,6 +127,8 @@ def test_train_help_and_bad_algo(capsys):
     with pytest.raises(SystemExit) as e:
         cli.main(["train", "--algo", "sac", "--timesteps", "0"])
     assert e.value.code == 2 and "--timesteps 0" in capsys.readouterr().err
+    with pytest.raises(SystemExit, match="KEY:VALUE"):
+        cli.main(["train", "--algo", "sac", "--params", "learning_rate"])
 
 
 def test_train_calls_training(monkeypatch, tmp_path, capsys):
@@ -162,8 +165,17 @@ def test_train_calls_training(monkeypatch, tmp_path, capsys):
         "--observe-force",
         "--residual-on",
         "lqr",
+        "--params",
+        "learning_rate:1e-4",
+        "policy_kwargs:dict(net_arch=dict(pi=[], vf=[64, 64]))",
+        "use_sde:true",
     ]
     assert cli.main(argv) == 0
+    assert seen["hyperparams"] == {
+        "learning_rate": 1e-4,
+        "policy_kwargs": "dict(net_arch=dict(pi=[], vf=[64, 64]))",
+        "use_sde": True,
+    }
     assert seen["observe_fault"] is False and seen["observe_force"] is True
     assert seen["env_kwargs"] == {"residual_on": "lqr"}
     assert seen["algo"] == "td3" and seen["action_mode"] == "gain" and seen["faults"] == "curriculum"
