@@ -100,6 +100,7 @@ def _observes(meta: Mapping[str, Any]) -> list[str]:
 def card(name: str, meta: Mapping[str, Any], rows: Sequence[Mapping[str, Any]]) -> str:
     """The Markdown model card of agent ``name``."""
     kw = meta.get("env_kwargs", {})
+    hp = meta.get("hyperparams") or {}
     period = float(kw.get("control_period", 0.01))
     mine = [r for r in rows if r["policy"] == name and abs(r["period"] - period) < 1e-12]
     if not mine:
@@ -125,6 +126,8 @@ def card(name: str, meta: Mapping[str, Any], rows: Sequence[Mapping[str, Any]]) 
         + (f", never drawing {', '.join(excluded)}" if excluded else ""),
         f"- Seed {meta.get('seed')}, {meta.get('timesteps')} env steps, {meta.get('wall_time_s')} s wall "
         f"time ({meta.get('machine', '?')}); command: `{meta.get('command', '?')}`",
+        f"- Policy: {hp.get('policy', 'MlpPolicy')}"
+        + (f", `policy_kwargs={hp['policy_kwargs']}`" if hp.get("policy_kwargs") else ""),
         "- Versions: " + ", ".join(f"{k} {v}" for k, v in (meta.get("versions") or {}).items()),
         "",
         "## What it observes",
