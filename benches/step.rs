@@ -1,20 +1,30 @@
 //! Per-piece cost of one env step, to see what is plant arithmetic and what is bookkeeping:
 //! `cargo bench --bench step`. Each piece runs on one car (or one batch) in a loop; the plant
-//! step is 1 ms and a control period is 10 plant steps.
+//! step is 1 ms and a control period is 10 plant steps. `account/*` runs each piece over N cars
+//! (N = 16 and 4096, each car's own state, so the cache sees what a batch does), one control
+//! period per iteration: its time per element is the piece's share of one env-step.
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
+use halfcar::control::sliding::SlidingModeLaw;
+use halfcar::control::{ControllerConfig, ControllerKind};
 use halfcar::metrics::iso2631::WkFilter;
 use halfcar::metrics::Metrics;
+use halfcar::model::actuator::Actuator;
 use halfcar::model::car::Car;
-use halfcar::model::fault::Fault;
+use halfcar::model::fault::{Fault, FaultState};
 use halfcar::model::params::Params;
 use halfcar::model::plant;
 use halfcar::model::road::{RoadSpec, RoadState};
 use halfcar::rl::batch::{Batch, StepBuffers};
 use halfcar::rl::env::{ActionMode, EnvCar, EnvConfig, INFO_DIM};
+use rand::SeedableRng;
+use rand_distr::{Distribution, StandardNormal};
+use rand_pcg::Pcg64;
 use std::hint::black_box;
 use std::sync::Arc;
 
 const DT: f64 = 1e-3;
+/// Plant steps per control period.
+const SUBSTEPS: usize = 10;
 
 fn road() -> RoadSpec {
     RoadSpec::iso8608("B", 60.0 / 3.6).expect("valid road")
@@ -90,6 +100,165 @@ fn env_period(c: &mut Criterion) {
     g.finish();
 }
 
+/// One env step taken apart, N cars, one control period per iteration (throughput in env-steps):
+/// - `plant`: RK4 and outputs in lock-step groups of 4 ([`plant::rk4_step_lanes`], [`plant::outputs_lanes`]);
+/// - `road`: [`RoadState::advance`] of the ISO road (normal draw, OU update, delay line);
+///   `road_flat` the same on a flat road (the delay line alone); `normal_draws` the draws alone;
+/// - `actuator_faults`: [`Actuator::step`], [`FaultState::apply`] and the effectiveness, healthy;
+/// - `metrics`: [`Metrics::record`] (sums, Wk, travel, lift-off, peak);
+/// - `car_step`: [`Car::step_lanes`], all of the above plus the step record;
+/// - `observe`, `info`: one observation and info row per car;
+/// - `gain_law`: the gain-mode law's command ([`SlidingModeLaw::demand`]); `ctrl/<name>`: a
+///   reference controller's command (`Controller::command`) per car.
+///
+/// What is left of `batch_step` (reward, termination, period bookkeeping, the batch's loops) is
+/// its time minus these.
+fn account(c: &mut Criterion) {
+    let mut g = c.benchmark_group("account");
+    let p = Params::default();
+    for n in [16usize, 4096] {
+        g.throughput(Throughput::Elements(n as u64));
+        let lanes = plant::LaneParams::gather([&p; 4]);
+        let mut xs: Vec<[plant::State; 4]> = vec![[[0.01, 0.002, 0.0, 0.0, 0.1, 0.05, 0.0, 0.0]; 4]; n / 4];
+        let road_in = [plant::RoadInput { height: [0.001, 0.0], rate: [0.01, 0.0] }; 4];
+        g.bench_function(BenchmarkId::new("plant", n), |b| {
+            b.iter(|| {
+                for x in xs.iter_mut() {
+                    for _ in 0..SUBSTEPS {
+                        let next = plant::rk4_step_lanes(
+                            &lanes,
+                            x,
+                            [[0.0, 0.001]; 4],
+                            [[0.0005, 0.0012]; 4],
+                            [[10.0, -5.0]; 4],
+                            [DT; 4],
+                        );
+                        black_box(plant::outputs_lanes(&lanes, &next, &road_in, [[10.0, -5.0]; 4]));
+                        *x = next;
+                    }
+                }
+            })
+        });
+        for (name, spec) in [("road", road()), ("road_flat", RoadSpec::Flat { speed_mps: 60.0 / 3.6 })] {
+            let mut roads: Vec<RoadState> =
+                (0..n as u64).map(|s| RoadState::new(&spec, p.wheelbase(), DT, s).expect("road")).collect();
+            g.bench_function(BenchmarkId::new(name, n), |b| {
+                b.iter(|| {
+                    for r in roads.iter_mut() {
+                        for _ in 0..SUBSTEPS {
+                            black_box(r.advance());
+                        }
+                    }
+                })
+            });
+        }
+        let mut rngs: Vec<Pcg64> = (0..n as u64).map(Pcg64::seed_from_u64).collect();
+        g.bench_function(BenchmarkId::new("normal_draws", n), |b| {
+            b.iter(|| {
+                for r in rngs.iter_mut() {
+                    for _ in 0..SUBSTEPS {
+                        let xi: f64 = StandardNormal.sample(r);
+                        black_box(xi);
+                    }
+                }
+            })
+        });
+        let fault = Fault::default();
+        let mut acts: Vec<(Actuator, [FaultState; 2])> = vec![Default::default(); n];
+        g.bench_function(BenchmarkId::new("actuator_faults", n), |b| {
+            b.iter(|| {
+                for (k, (a, fs)) in acts.iter_mut().enumerate() {
+                    for s in 0..SUBSTEPS {
+                        let t = (k * SUBSTEPS + s) as f64 * DT;
+                        let healthy = a.step(&p, black_box([10.0, -5.0]), DT);
+                        let faults = fault.actuators();
+                        let f = [
+                            fs[0].apply(&faults[0], t, healthy[0], p.force_limit),
+                            fs[1].apply(&faults[1], t, healthy[1], p.force_limit),
+                        ];
+                        black_box((f, faults[0].effectiveness(t), faults[1].effectiveness(t)));
+                    }
+                }
+            })
+        });
+        let o = plant::outputs(&p, &xs[0][0], &road_in[0], [1.0, 2.0]);
+        let mut ms: Vec<Metrics> = (0..n).map(|_| Metrics::new(DT)).collect();
+        g.bench_function(BenchmarkId::new("metrics", n), |b| {
+            b.iter(|| {
+                for m in ms.iter_mut() {
+                    for _ in 0..SUBSTEPS {
+                        m.record(black_box(&o), [1.0, 2.0], p.travel_limit, p.static_tire_load());
+                    }
+                }
+            })
+        });
+        let mut cars: Vec<Car> = (0..n as u64)
+            .map(|s| Car::new(p.clone(), &road(), Fault::default(), DT, s).expect("car"))
+            .collect();
+        g.bench_function(BenchmarkId::new("car_step", n), |b| {
+            b.iter(|| {
+                for group in cars.chunks_exact_mut(4) {
+                    let [a, b2, c2, d] = group else { unreachable!() };
+                    for _ in 0..SUBSTEPS {
+                        Car::step_lanes(&mut [a, b2, c2, d], [[10.0, -5.0]; 4]);
+                    }
+                }
+            })
+        });
+        for (name, mode) in [("force", ActionMode::Force), ("gain", ActionMode::Gain)] {
+            let cfg = EnvConfig { action_mode: mode, ..EnvConfig::default() };
+            let d = cfg.obs_dim();
+            let batch = Batch::new(cfg, n, 1, 0).expect("batch");
+            let (mut obs, mut info) = (vec![0.0f32; n * d], vec![0.0; n * INFO_DIM]);
+            g.bench_function(BenchmarkId::new(format!("observe/{name}"), n), |b| {
+                b.iter(|| {
+                    for (car, o) in batch.cars().iter().zip(obs.chunks_mut(d)) {
+                        car.observe(o);
+                    }
+                })
+            });
+            g.bench_function(BenchmarkId::new(format!("info/{name}"), n), |b| {
+                b.iter(|| {
+                    for (car, o) in batch.cars().iter().zip(info.chunks_mut(INFO_DIM)) {
+                        car.info(o);
+                    }
+                })
+            });
+        }
+        let law0 = SlidingModeLaw::new(EnvConfig::default().gain_law, 0.01).expect("law");
+        let mut laws: Vec<SlidingModeLaw> = (0..n).map(|_| law0.fresh()).collect();
+        g.bench_function(BenchmarkId::new("gain_law", n), |b| {
+            b.iter(|| {
+                for (law, car) in laws.iter_mut().zip(&cars) {
+                    black_box(law.demand(car, [1.0, 0.5]));
+                }
+            })
+        });
+        for (name, kind) in [
+            ("fosmc", ControllerKind::Fosmc),
+            ("rbf_fosmc", ControllerKind::RbfFosmc),
+            ("rbf_fosmc_ftc", ControllerKind::RbfFosmcFtc),
+            ("lqr", ControllerKind::Lqr),
+        ] {
+            let cfg = ControllerConfig::defaults(kind);
+            // As a reference policy holds them: the first built, the others its siblings.
+            let mut ctrls = vec![cfg.build(0.01).expect("controller")];
+            for _ in 1..n {
+                let c = ctrls[0].sibling().unwrap_or_else(|| cfg.build(0.01).expect("controller"));
+                ctrls.push(c);
+            }
+            g.bench_function(BenchmarkId::new(format!("ctrl/{name}"), n), |b| {
+                b.iter(|| {
+                    for (ctrl, car) in ctrls.iter_mut().zip(&cars) {
+                        black_box(ctrl.command(car));
+                    }
+                })
+            });
+        }
+    }
+    g.finish();
+}
+
 /// A whole batch step on one thread, force and gain mode: env-steps/s without Python.
 fn batch(c: &mut Criterion) {
     let mut g = c.benchmark_group("batch_step");
@@ -120,5 +289,5 @@ fn batch(c: &mut Criterion) {
     g.finish();
 }
 
-criterion_group!(benches, pieces, env_period, batch);
+criterion_group!(benches, pieces, env_period, batch, account);
 criterion_main!(benches);
