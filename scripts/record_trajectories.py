@@ -38,6 +38,13 @@ CONFIGS: dict[str, tuple[int, int, dict, str | None]] = {
     "residual_lqr_n37": (37, 2, dict(ROUGH, residual_on="lqr", max_episode_steps=70), None),
     "ctrl_fosmc_n37": (37, 2, dict(ROUGH, max_episode_steps=45), "fosmc"),
     "ctrl_rbf_gain_n37": (37, 2, dict(ROUGH, action_mode="gain", max_episode_steps=45), "rbf_fosmc"),
+    "ctrl_rbf_ftc_n37": (
+        37,
+        2,
+        dict(ROUGH, faults=hg.FaultSampler(severity=0.8), max_episode_steps=45),
+        "rbf_fosmc_ftc",
+    ),
+    "ctrl_lqr_n37": (37, 2, dict(ROUGH, max_episode_steps=45), "lqr"),
 }
 
 

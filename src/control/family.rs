@@ -20,6 +20,13 @@ pub trait Controller: Send + Sync {
     /// Commanded forces `[front, rear]` (N) for the next control period.
     fn command(&mut self, car: &Car) -> [f64; 2];
 
+    /// A controller of the same configuration in the state [`ControllerConfig::build`] gives,
+    /// sharing this one's read-only tables (the fractional operators' weights, 3.2 kB at the
+    /// defaults), or `None` where there is nothing to share (build another instead).
+    fn sibling(&self) -> Option<Box<dyn Controller>> {
+        None
+    }
+
     /// `[S_heave, S_pitch, Ṡ_heave, Ṡ_pitch]` of the last command (zeros for `passive`).
     fn sliding(&self) -> [f64; 4] {
         [0.0; 4]
@@ -272,6 +279,10 @@ impl Controller for FixedGain {
         self.law.reset();
     }
 
+    fn sibling(&self) -> Option<Box<dyn Controller>> {
+        Some(Box::new(FixedGain { law: self.law.fresh() }))
+    }
+
     fn command(&mut self, car: &Car) -> [f64; 2] {
         let gains = self.law.params().gain;
         self.law.demand(car, gains)
@@ -312,6 +323,14 @@ impl Controller for RbfScheduled {
         if let Some(ftc) = &mut self.ftc {
             ftc.reset();
         }
+    }
+
+    fn sibling(&self) -> Option<Box<dyn Controller>> {
+        Some(Box::new(RbfScheduled {
+            law: self.law.fresh(),
+            rbf: [self.rbf[0].fresh(), self.rbf[1].fresh()],
+            ftc: self.ftc.as_ref().map(EffectivenessEstimator::fresh),
+        }))
     }
 
     fn command(&mut self, car: &Car) -> [f64; 2] {

@@ -124,6 +124,13 @@ impl EffectivenessEstimator {
         self.last_command = None;
     }
 
+    /// An estimator of the same tuning in the state [`EffectivenessEstimator::new`] gives.
+    pub fn fresh(&self) -> Self {
+        let mut e = self.clone();
+        e.reset();
+        e
+    }
+
     /// The estimates, covariances and last command for a snapshot.
     pub fn snapshot(&self) -> FtcSnapshot {
         FtcSnapshot { rls: self.rls, last_command: self.last_command }

@@ -92,6 +92,8 @@ pub struct RbfGain {
     now: Nodes,
     previous: Nodes,
     gain: f64,
+    /// The output at construction, units of `Ṡ`.
+    k0: f64,
 }
 
 impl RbfGain {
@@ -105,7 +107,12 @@ impl RbfGain {
         let h0: f64 =
             c.iter().zip(b).map(|(c, b)| (-(c[0] * c[0] + c[1] * c[1]) / (2.0 * b * b)).exp()).sum();
         let initial = Nodes { w: [k0 / h0; NODES], c, b };
-        Ok(RbfGain { params, initial, now: initial, previous: initial, gain: k0 })
+        Ok(RbfGain { params, initial, now: initial, previous: initial, gain: k0, k0 })
+    }
+
+    /// A network of the same tuning in the state [`RbfGain::new`] gives.
+    pub fn fresh(&self) -> Self {
+        RbfGain { now: self.initial, previous: self.initial, gain: self.k0, ..self.clone() }
     }
 
     /// Back to the initial weights.

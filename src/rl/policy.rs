@@ -105,8 +105,13 @@ impl ReferencePolicy {
         )?;
         let mut controllers = crate::memory::try_with_capacity("reference policy cars", cars)?;
         controllers.push(first);
+        // The cars' controllers share the first one's weights.
         for _ in 1..cars {
-            controllers.push(config.build(period)?);
+            let c = match controllers[0].sibling() {
+                Some(c) => c,
+                None => config.build(period)?,
+            };
+            controllers.push(c);
         }
         Ok(ReferencePolicy { config, mode: env.action_mode, controllers, slots: vec![Slot::default(); cars] })
     }
@@ -144,10 +149,15 @@ impl ReferencePolicy {
     /// `period` (s): its controllers rebuilt from its configuration (validated), their memories
     /// restored.
     pub fn restore(period: f64, s: PolicySnapshot<'_>) -> Result<Self> {
-        let mut controllers = crate::memory::try_with_capacity("reference policy cars", s.cars.len())?;
+        let mut controllers: Vec<Box<dyn Controller>> =
+            crate::memory::try_with_capacity("reference policy cars", s.cars.len())?;
         let mut slots = crate::memory::try_with_capacity("reference policy cars", s.cars.len())?;
         for (state, slot) in s.cars {
-            let mut c = s.config.build(period).map_err(crate::snapshot::corrupt)?;
+            // Built fresh (the first) or as a sibling of the first (sharing its weights).
+            let mut c = match controllers.first().and_then(|c| c.sibling()) {
+                Some(c) => c,
+                None => s.config.build(period).map_err(crate::snapshot::corrupt)?,
+            };
             c.restore(state)?;
             controllers.push(c);
             slots.push(slot);
