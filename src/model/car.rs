@@ -167,22 +167,43 @@ impl Car {
     /// overlap. Each car's record is then in [`Car::last`].
     #[inline(always)]
     pub fn step_lanes<const L: usize>(cars: &mut [&mut Car; L], commands: [[f64; 2]; L]) {
+        let p = Car::lane_params(cars);
+        Car::step_lanes_with(&p, cars, commands);
+    }
+
+    /// The plant parameters of `L` cars gathered lane by lane, for [`Car::step_lanes_with`].
+    #[inline(always)]
+    pub fn lane_params<const L: usize>(cars: &[&mut Car; L]) -> plant::LaneParams<L> {
+        let mut params = [&cars[0].params; L];
+        for (l, car) in cars.iter().enumerate() {
+            params[l] = &car.params;
+        }
+        plant::LaneParams::gather(params)
+    }
+
+    /// [`Car::step_lanes`] with the cars' parameters gathered once by [`Car::lane_params`]
+    /// (they change only at a reset), so that a control period gathers them once, not per step.
+    #[inline(always)]
+    pub fn step_lanes_with<const L: usize>(
+        p: &plant::LaneParams<L>,
+        cars: &mut [&mut Car; L],
+        commands: [[f64; 2]; L],
+    ) {
         let mut pre = [PlantStepStart::default(); L];
         for (l, car) in cars.iter_mut().enumerate() {
             pre[l] = car.begin_step(commands[l]);
         }
-        let (mut params, mut x, mut dt) = ([&cars[0].params; L], [[0.0; STATE_DIM]; L], [0.0; L]);
+        let (mut x, mut dt) = ([[0.0; STATE_DIM]; L], [0.0; L]);
         for (l, car) in cars.iter().enumerate() {
-            (params[l], x[l], dt[l]) = (&car.params, car.state, car.dt);
+            (x[l], dt[l]) = (car.state, car.dt);
         }
-        let p = plant::LaneParams::gather(params);
         let (mut start, mut end, mut force) = ([[0.0; 2]; L], [[0.0; 2]; L], [[0.0; 2]; L]);
         let mut road = [RoadInput::default(); L];
         for (l, s) in pre.iter().enumerate() {
             (start[l], end[l], force[l], road[l]) = (s.start, s.end, s.force, s.road_end(dt[l]));
         }
-        let next = plant::rk4_step_lanes(&p, &x, start, end, force, dt);
-        let outputs = plant::outputs_lanes(&p, &next, &road, force);
+        let next = plant::rk4_step_lanes(p, &x, start, end, force, dt);
+        let outputs = plant::outputs_lanes(p, &next, &road, force);
         for (l, car) in cars.iter_mut().enumerate() {
             car.state = next[l];
             car.finish_step(commands[l], pre[l], outputs[l]);
