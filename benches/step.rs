@@ -205,6 +205,18 @@ fn account(c: &mut Criterion) {
                 }
             })
         });
+        // The parameters gathered once per period, as a batch does.
+        g.bench_function(BenchmarkId::new("car_step/gathered", n), |b| {
+            b.iter(|| {
+                for group in cars.chunks_exact_mut(4) {
+                    let [a, b2, c2, d] = group else { unreachable!() };
+                    let lanes = Car::lane_params(&[&mut *a, &mut *b2, &mut *c2, &mut *d]);
+                    for _ in 0..SUBSTEPS {
+                        Car::step_lanes_with(&lanes, &mut [a, b2, c2, d], [[10.0, -5.0]; 4]);
+                    }
+                }
+            })
+        });
         for (name, mode) in [("force", ActionMode::Force), ("gain", ActionMode::Gain)] {
             let cfg = EnvConfig { action_mode: mode, ..EnvConfig::default() };
             let d = cfg.obs_dim();
@@ -241,19 +253,23 @@ fn account(c: &mut Criterion) {
             ("lqr", ControllerKind::Lqr),
         ] {
             let cfg = ControllerConfig::defaults(kind);
-            // As a reference policy holds them: the first built, the others its siblings.
-            let mut ctrls = vec![cfg.build(0.01).expect("controller")];
+            // As a reference policy holds them: the first built, the others its siblings; and
+            // (`/built`) each built on its own, with its own weights.
+            let mut shared = vec![cfg.build(0.01).expect("controller")];
             for _ in 1..n {
-                let c = ctrls[0].sibling().unwrap_or_else(|| cfg.build(0.01).expect("controller"));
-                ctrls.push(c);
+                let c = shared[0].sibling().unwrap_or_else(|| cfg.build(0.01).expect("controller"));
+                shared.push(c);
             }
-            g.bench_function(BenchmarkId::new(format!("ctrl/{name}"), n), |b| {
-                b.iter(|| {
-                    for (ctrl, car) in ctrls.iter_mut().zip(&cars) {
-                        black_box(ctrl.command(car));
-                    }
-                })
-            });
+            let built: Vec<_> = (0..n).map(|_| cfg.build(0.01).expect("controller")).collect();
+            for (suffix, mut ctrls) in [("", shared), ("/built", built)] {
+                g.bench_function(BenchmarkId::new(format!("ctrl/{name}{suffix}"), n), |b| {
+                    b.iter(|| {
+                        for (ctrl, car) in ctrls.iter_mut().zip(&cars) {
+                            black_box(ctrl.command(car));
+                        }
+                    })
+                });
+            }
         }
     }
     g.finish();
