@@ -13,7 +13,12 @@
 //! - `lanes4`: groups of 4 cars in lock-step through [`plant::rk4_step_lanes`] (the env's order);
 //! - `*_predrawn`: the same with the normals read from a block drawn outside the timed loop;
 //! - `normal_draws`: the normals alone, one `Pcg64` per car (`StandardNormal`, as the road draws).
-use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
+#[macro_use]
+#[path = "common/clock.rs"]
+mod clock;
+
+use criterion::measurement::Measurement;
+use criterion::{BenchmarkId, Criterion, Throughput};
 use halfcar::model::params::Params;
 use halfcar::model::plant::{self, State, STATE_DIM};
 use halfcar::model::road::{self, ISO_N0, ISO_N00};
@@ -162,7 +167,7 @@ impl Fleet {
     }
 }
 
-fn kernel(c: &mut Criterion) {
+fn kernel<M: Measurement>(c: &mut Criterion<M>) {
     let mut g = c.benchmark_group("kernel");
     for n in [16, 4096] {
         g.throughput(Throughput::Elements((n * SUBSTEPS) as u64));
@@ -187,5 +192,4 @@ fn kernel(c: &mut Criterion) {
     g.finish();
 }
 
-criterion_group!(benches, kernel);
-criterion_main!(benches);
+bench_main!(kernel);

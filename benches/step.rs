@@ -3,7 +3,12 @@
 //! step is 1 ms and a control period is 10 plant steps. `account/*` runs each piece over N cars
 //! (N = 16 and 4096, each car's own state, so the cache sees what a batch does), one control
 //! period per iteration: its time per element is the piece's share of one env-step.
-use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
+#[macro_use]
+#[path = "common/clock.rs"]
+mod clock;
+
+use criterion::measurement::Measurement;
+use criterion::{BenchmarkId, Criterion, Throughput};
 use halfcar::control::sliding::SlidingModeLaw;
 use halfcar::control::{ControllerConfig, ControllerKind};
 use halfcar::metrics::iso2631::WkFilter;
@@ -32,7 +37,7 @@ fn road() -> RoadSpec {
 
 /// One plant step's pieces: RK4 (4 derivatives; alone and four cars in lock-step), the outputs
 /// (a 5th), the road, Wk, metrics.
-fn pieces(c: &mut Criterion) {
+fn pieces<M: Measurement>(c: &mut Criterion<M>) {
     let mut g = c.benchmark_group("plant_step");
     let p = Params::default();
     let mut x: plant::State = [0.01, 0.002, 0.0, 0.0, 0.1, 0.05, 0.0, 0.0];
@@ -86,7 +91,7 @@ fn pieces(c: &mut Criterion) {
 
 /// One control period of one env car (10 plant steps, reward, termination), then the
 /// observation and the info row.
-fn env_period(c: &mut Criterion) {
+fn env_period<M: Measurement>(c: &mut Criterion<M>) {
     let mut g = c.benchmark_group("env_period");
     for (name, mode) in [("force", ActionMode::Force), ("gain", ActionMode::Gain)] {
         let cfg = Arc::new(EnvConfig { action_mode: mode, ..EnvConfig::default() });
@@ -113,7 +118,7 @@ fn env_period(c: &mut Criterion) {
 ///
 /// What is left of `batch_step` (reward, termination, period bookkeeping, the batch's loops) is
 /// its time minus these.
-fn account(c: &mut Criterion) {
+fn account<M: Measurement>(c: &mut Criterion<M>) {
     let mut g = c.benchmark_group("account");
     let p = Params::default();
     for n in [16usize, 4096] {
@@ -276,7 +281,7 @@ fn account(c: &mut Criterion) {
 }
 
 /// A whole batch step on one thread, force and gain mode: env-steps/s without Python.
-fn batch(c: &mut Criterion) {
+fn batch<M: Measurement>(c: &mut Criterion<M>) {
     let mut g = c.benchmark_group("batch_step");
     for (mode, n) in
         [ActionMode::Force, ActionMode::Gain].into_iter().flat_map(|m| [(m, 16), (m, 256), (m, 4096)])
@@ -305,5 +310,4 @@ fn batch(c: &mut Criterion) {
     g.finish();
 }
 
-criterion_group!(benches, pieces, env_period, batch, account);
-criterion_main!(benches);
+bench_main!(pieces, env_period, batch, account);

@@ -15,8 +15,11 @@ One env-step = one car advanced by one control period (10 ms = 10 RK4 plant step
 * ``sb3``: ``halfcar_gym.sb3.to_sb3(make_vec(N))``, ``step_async`` + ``step_wait``.
 
 Run: ``.venv/bin/python benches/throughput.py [--seconds 0.5] [--rounds 3] [--sizes 1 16 256 4096]
-[--plot docs/throughput.png] [--write docs/performance.md]``. Each figure is the median of the
-rounds; rounds alternate over all variants so that drifts of the machine hit them alike.
+[--clock cpu] [--plot docs/throughput.png] [--write docs/performance.md]``. Each figure is the median
+of the rounds; rounds alternate over all variants so that drifts of the machine hit them alike.
+``--clock cpu`` times the process's CPU time (every thread) instead of the wall clock: on a machine
+shared with other jobs it leaves out the time the process waited for a core (the ``2thr`` variant
+then reports env-steps per CPU-second of both threads, not per second).
 """
 
 from __future__ import annotations
@@ -172,16 +175,31 @@ def variants(n: int, cores: int) -> dict[str, Callable[[], None]]:
     return out
 
 
-def rate(fn: Callable[[], None], n: int, seconds: float) -> float:
+def rate(
+    fn: Callable[[], None], n: int, seconds: float, clock: Callable[[], float] = time.perf_counter
+) -> float:
+    """Env-steps per second of ``clock`` (s) over at least ``seconds`` of it."""
     for _ in range(2):
         fn()
-    calls, start = 0, time.perf_counter()
+    calls, start = 0, clock()
     while True:
         fn()
         calls += 1
-        elapsed = time.perf_counter() - start
+        elapsed = clock() - start
         if elapsed >= seconds:
             return calls * n / elapsed
+
+
+def cpu_model() -> str:
+    """The CPU's model name and widest vector extension (Linux: /proc/cpuinfo), else the machine."""
+    try:
+        info = Path("/proc/cpuinfo").read_text()
+    except OSError:
+        return platform.processor() or platform.machine()
+    model = next((ln.split(":", 1)[1].strip() for ln in info.splitlines() if ln.startswith("model name")), "")
+    flags = next((ln.split(":", 1)[1].split() for ln in info.splitlines() if ln.startswith("flags")), [])
+    vec = "AVX-512" if "avx512f" in flags else "AVX2, no AVX-512" if "avx2" in flags else "no AVX2"
+    return f"{model or platform.machine()} ({vec})"
 
 
 def fmt(v: float | None) -> str:
@@ -195,22 +213,31 @@ def main() -> None:
     parser.add_argument("--seconds", type=float, default=0.5, help="time per measurement, s")
     parser.add_argument("--rounds", type=int, default=3, help="alternating rounds (median kept)")
     parser.add_argument("--sizes", type=int, nargs="+", default=[1, 16, 256, 1024, 4096])
+    parser.add_argument(
+        "--clock",
+        choices=["wall", "cpu"],
+        default="wall",
+        help="wall clock, or the process's CPU time (all threads) on a shared machine",
+    )
     parser.add_argument("--plot", type=Path, default=None, help="write the throughput-vs-N plot here")
     parser.add_argument("--write", type=Path, default=None, help="write the figures into this Markdown file")
     args = parser.parse_args()
     cores = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else (os.cpu_count() or 1)
+    clock = time.process_time if args.clock == "cpu" else time.perf_counter
     results: dict[int, dict[str, float]] = {}
     for n in args.sizes:
         fns = variants(n, cores)
         samples: dict[str, list[float]] = {k: [] for k in fns}
         for _ in range(args.rounds):
             for name, fn in fns.items():
-                samples[name].append(rate(fn, n, args.seconds))
+                samples[name].append(rate(fn, n, args.seconds, clock))
         results[n] = {k: statistics.median(v) for k, v in samples.items()}
         print(f"N={n}: " + ", ".join(f"{k} {v:,.0f}" for k, v in results[n].items()), flush=True)
     names = list(dict.fromkeys(k for r in results.values() for k in r))
-    cpu = platform.processor() or platform.machine()
-    header = f"# {cpu}, {cores} cores, env-steps/s (median of {args.rounds} alternating rounds)"
+    cpu = cpu_model()
+    per = "CPU-second" if args.clock == "cpu" else "s"
+    load = f", load average {os.getloadavg()[0]:.1f}" if hasattr(os, "getloadavg") else ""
+    header = f"# {cpu}, {cores} cores{load}, env-steps/{per} (median of {args.rounds} alternating rounds)"
     lines = [header, "", "| variant | " + " | ".join(f"N = {n}" for n in results) + " |"]
     lines.append("|---|" + "---:|" * len(results))
     for k in names:

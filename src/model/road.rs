@@ -275,6 +275,8 @@ pub struct RoadState {
     step: usize,
     /// Front heights of the last `history.len()` steps, a ring indexed by step.
     history: Vec<f64>,
+    /// `step % history.len()`, kept as the ring's write position (no division per step).
+    slot: usize,
     /// Rear delay in plant steps, split into whole steps and a fraction.
     delay_steps: usize,
     delay_frac: f64,
@@ -347,6 +349,7 @@ impl RoadState {
             speed,
             step: 0,
             history: try_filled("road delay line", delay_steps + 2, 0.0)?,
+            slot: 0,
             delay_steps,
             delay_frac: delay - delay_steps as f64,
             initial: 0.0,
@@ -394,6 +397,7 @@ impl RoadState {
             noise.z = s.z;
         }
         road.step = s.step;
+        road.slot = s.step % road.history.len();
         road.history.copy_from_slice(&s.history);
         road.initial = s.initial;
         road.front = s.front;
@@ -409,6 +413,7 @@ impl RoadState {
         }
         self.history.fill(0.0);
         self.step = 0;
+        self.slot = 0;
         self.front = self.front_at(0);
         self.initial = self.front;
         self.history[0] = self.front;
@@ -441,10 +446,14 @@ impl RoadState {
     /// from the ring; before t = 0 the road holds its initial height.
     #[inline]
     pub fn front_ago(&self, ago: usize) -> f64 {
+        let len = self.history.len();
         if ago > self.step {
             self.initial
+        } else if ago < len {
+            // (step − ago) mod len from the write position, without a division.
+            self.history[if ago <= self.slot { self.slot - ago } else { self.slot + len - ago }]
         } else {
-            self.history[(self.step - ago) % self.history.len()]
+            self.history[(self.step - ago) % len]
         }
     }
 
@@ -495,6 +504,7 @@ impl RoadState {
                 ring[(self.step - ago) % len] = self.front_ago(ago);
             }
             ahead.history = ring;
+            ahead.slot = ahead.step % len;
         }
         for _ in 0..steps {
             ahead.advance();
@@ -519,8 +529,8 @@ impl RoadState {
     pub fn advance(&mut self) -> [f64; 2] {
         self.step += 1;
         self.front = self.front_at(self.step);
-        let len = self.history.len();
-        self.history[self.step % len] = self.front;
+        self.slot = if self.slot + 1 == self.history.len() { 0 } else { self.slot + 1 };
+        self.history[self.slot] = self.front;
         self.rear = self.rear_at(self.step);
         [self.front, self.rear]
     }
