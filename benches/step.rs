@@ -215,7 +215,7 @@ fn account<M: Measurement>(c: &mut Criterion<M>) {
             b.iter(|| {
                 for group in cars.chunks_exact_mut(4) {
                     let [a, b2, c2, d] = group else { unreachable!() };
-                    let lanes = Car::lane_params(&[&mut *a, &mut *b2, &mut *c2, &mut *d]);
+                    let lanes = Car::lane_params([&*a, &*b2, &*c2, &*d]);
                     for _ in 0..SUBSTEPS {
                         Car::step_lanes_with(&lanes, &mut [a, b2, c2, d], [[10.0, -5.0]; 4]);
                     }

@@ -167,18 +167,14 @@ impl Car {
     /// overlap. Each car's record is then in [`Car::last`].
     #[inline(always)]
     pub fn step_lanes<const L: usize>(cars: &mut [&mut Car; L], commands: [[f64; 2]; L]) {
-        let p = Car::lane_params(cars);
+        let p = Car::lane_params(cars.each_ref().map(|c| &**c));
         Car::step_lanes_with(&p, cars, commands);
     }
 
     /// The plant parameters of `L` cars gathered lane by lane, for [`Car::step_lanes_with`].
     #[inline(always)]
-    pub fn lane_params<const L: usize>(cars: &[&mut Car; L]) -> plant::LaneParams<L> {
-        let mut params = [&cars[0].params; L];
-        for (l, car) in cars.iter().enumerate() {
-            params[l] = &car.params;
-        }
-        plant::LaneParams::gather(params)
+    pub fn lane_params<const L: usize>(cars: [&Car; L]) -> plant::LaneParams<L> {
+        plant::LaneParams::gather(cars.map(|c| &c.params))
     }
 
     /// [`Car::step_lanes`] with the cars' parameters gathered once by [`Car::lane_params`]

@@ -1090,8 +1090,8 @@ impl EnvCar {
     /// [`EnvCar::step_autoreset`] of `L` cars of one environment, bit for bit what `L` separate
     /// calls give: while every car's period runs, the cars' plant steps go in lock-step
     /// ([`Car::step_lanes_with`], their parameters gathered once per period); a car whose period
-    /// ends early (termination) leaves the group and the others finish one by one. A group with a car to reset (or the test hook) is stepped
-    /// one car at a time.
+    /// ends early (termination) leaves the group and the others finish one by one. A group with a
+    /// car to reset (or the test hook) is stepped one car at a time.
     #[inline]
     pub fn step_autoreset_lanes<const L: usize>(
         cars: &mut [EnvCar; L],
@@ -1108,7 +1108,7 @@ impl EnvCar {
         let mut periods: [Period; L] = std::array::from_fn(|l| cars[l].begin_period(actions[l]));
         let mut done = 0;
         let mut running = [true; L];
-        let lanes = Car::lane_params(&cars.each_mut().map(|c| &mut c.car));
+        let lanes = Car::lane_params(cars.each_ref().map(|c| &c.car));
         while done < control_steps && running.iter().all(|&r| r) {
             Car::step_lanes_with(
                 &lanes,
