@@ -168,3 +168,39 @@ fn controllers_are_deterministic_and_reset_cleanly() {
         let _ = (HEAVE, PITCH);
     }
 }
+
+/// A controller's sibling (what a reference policy gives its cars after the first) commands bit
+/// for bit what a freshly built controller does, whether it is taken from a new controller or
+/// from one that has already run; `passive` and `lqr` have none to give.
+#[test]
+fn siblings_command_what_fresh_controllers_do() {
+    let road = RoadSpec::iso8608("E", 25.0).unwrap();
+    for kind in [ControllerKind::Fosmc, ControllerKind::RbfFosmc, ControllerKind::RbfFosmcFtc] {
+        let cfg = ControllerConfig::defaults(kind);
+        let mut used = cfg.build(0.01).unwrap();
+        let mut warm = Car::new(Params::default(), &road, gain_fault(0.6, 0.9), 1e-3, 3).unwrap();
+        for _ in 0..40 {
+            let u = used.command(&warm);
+            for _ in 0..10 {
+                warm.step(u);
+            }
+        }
+        let mut controllers = [cfg.build(0.01).unwrap(), used.sibling().unwrap(), used.sibling().unwrap()];
+        controllers[2] = controllers[1].sibling().unwrap();
+        let mut cars: Vec<Car> = (0..3)
+            .map(|_| Car::new(Params::default(), &road, gain_fault(0.6, 0.9), 1e-3, 7).unwrap())
+            .collect();
+        for step in 0..200 {
+            let u: Vec<[f64; 2]> = controllers.iter_mut().zip(&cars).map(|(c, car)| c.command(car)).collect();
+            for (l, car) in cars.iter_mut().enumerate() {
+                assert_eq!(u[l].map(f64::to_bits), u[0].map(f64::to_bits), "{kind:?} copy {l}, step {step}");
+                for _ in 0..10 {
+                    car.step(u[l]);
+                }
+            }
+        }
+    }
+    for kind in [ControllerKind::Passive, ControllerKind::Lqr] {
+        assert!(ControllerConfig::defaults(kind).build(0.01).unwrap().sibling().is_none(), "{kind:?}");
+    }
+}
