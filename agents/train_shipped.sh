@@ -35,12 +35,21 @@ run sac-force-road-healthy 0 --algo sac --action-mode force --road-history 8 --t
 run ppo-force-road-curriculum 0 --algo ppo --action-mode force --faults curriculum --no-observe-fault "${RD[@]}" &
 run ppo-force-residual-lqg-curriculum 0 --algo ppo --action-mode force --faults curriculum --observe sensors --no-observe-fault --residual-on lqg & wait
 run ppo-lstm-force-sensors-healthy 0 --algo ppo_lstm --action-mode force --observe sensors --action-scale 0.25 & wait
+# A linear actor (the optimum's own form: linear in the state and the road history), 32 road points
+# or the last 15 sensor frames (docs/results.md, "A linear actor").
+LIN=(--params "policy_kwargs:dict(log_std_init=-2, ortho_init=True, activation_fn=nn.Tanh, net_arch=dict(pi=[], vf=[64, 64]))")
+for seed in 0 1 2; do
+  run ppo-force-road-linear-healthy "$seed" --algo ppo --action-mode force --road-history 32 --action-scale 0.25 "${LIN[@]}" &
+  run ppo-force-sensors-history-linear-healthy "$seed" --algo ppo --action-mode force --observe sensors --history 15 \
+      --action-scale 0.25 "${LIN[@]}" & wait
+done
 RL=(--algo ppo --action-mode force --faults curriculum --observe sensors --no-observe-fault --residual-on lqg)
 for seed in 1 2; do  # extra training seeds of the two best memory agents (docs/results.md)
   run ppo-force-road-healthy "$seed" --algo ppo --action-mode force "${RD[@]}" &
   run ppo-force-residual-lqg-curriculum "$seed" "${RL[@]}" & wait
 done
-for name in ppo-force-road-healthy ppo-force-sensors-history-healthy sac-force-road-healthy ppo-force-road-curriculum \
+for name in ppo-force-road-linear-healthy ppo-force-sensors-history-linear-healthy \
+            ppo-force-road-healthy ppo-force-sensors-history-healthy sac-force-road-healthy ppo-force-road-curriculum \
             ppo-force-residual-lqg-curriculum ppo-lstm-force-sensors-healthy \
             ppo-force-healthy ppo-force-curriculum ppo-force-curriculum-forcesensor ppo-force-sensors-curriculum \
             ppo-gain-healthy ppo-gain-curriculum ppo-gain-damper-healthy ppo-gain-damper-curriculum \
