@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import shlex
 import sys
 import time
 from collections.abc import Mapping, Sequence
@@ -455,7 +456,7 @@ def train_cmd(args: argparse.Namespace, argv: Sequence[str] | None) -> int:
         env_kwargs=_train_env_kwargs(args),
         hyperparams=_train_params(args.params),
         progress=not args.no_progress,
-        command=" ".join(["halfcar-gym", *(sys.argv[1:] if argv is None else argv)]),
+        command=shlex.join(["halfcar-gym", *(sys.argv[1:] if argv is None else argv)]),
     )
     print(
         f"trained {args.algo} ({args.action_mode} mode, faults {args.faults}) for "
