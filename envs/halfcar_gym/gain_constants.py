@@ -19,7 +19,7 @@ scenario, in lock step.
 from __future__ import annotations
 
 import itertools
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field, replace
 from typing import Any
 
@@ -91,25 +91,50 @@ def suite_jobs(
     return out
 
 
-def _costs(
-    candidates: np.ndarray, jobs: list[tuple[str, Scenario, list[int]]], period: float, schedule: str
+def candidate_costs(
+    policy_for: Callable[[int], Any],
+    candidates: int,
+    jobs: list[tuple[str, Scenario, list[int]]],
+    period: float,
+    schedule: str,
 ) -> np.ndarray:
-    """Mean cost per control period, shape (candidates, jobs, seeds of the job padded with NaN)."""
-    g = len(candidates)
+    """Mean cost per control period of ``candidates`` policies run together, shape (candidates,
+    jobs, seeds of the job padded with NaN). One batch per scenario, candidate-major: car c·S + k
+    is candidate c on seed k; ``policy_for(S)`` builds the batch's policy for S seeds per candidate."""
     width = max(len(s) for _, _, s in jobs)
-    out = np.full((g, len(jobs), width), np.nan)
-    # One batch per scenario, candidate-major: car c·S + k is candidate c on seed k.
+    out = np.full((candidates, len(jobs), width), np.nan)
     for j, (_, sc, seeds) in enumerate(jobs):
-        table = np.repeat(candidates, len(seeds), axis=0)
         runs = ev.run_env(
-            _ActionTable(table, schedule),
-            [(sc, [s for _ in range(g) for s in seeds])],
+            policy_for(len(seeds)),
+            [(sc, [s for _ in range(candidates) for s in seeds])],
             control_period=period,
             env_overrides=env_overrides(schedule),
             env_id=_registration.BENCHMARK_GAIN_ENV_ID,
         )[0]
-        costs = np.array([r["cost"] for r in runs]).reshape(g, len(seeds))
-        out[:, j, : len(seeds)] = costs
+        out[:, j, : len(seeds)] = np.array([r["cost"] for r in runs]).reshape(candidates, len(seeds))
+    return out
+
+
+def _costs(
+    candidates: np.ndarray, jobs: list[tuple[str, Scenario, list[int]]], period: float, schedule: str
+) -> np.ndarray:
+    """:func:`candidate_costs` of constant actions ``candidates`` (C, A)."""
+    return candidate_costs(
+        lambda per: _ActionTable(np.repeat(candidates, per, axis=0), schedule),
+        len(candidates),
+        jobs,
+        period,
+        schedule,
+    )
+
+
+def suite_ratios(costs: np.ndarray, names: Sequence[str], passive: np.ndarray) -> dict[str, np.ndarray]:
+    """Per suite (``names``: each job's suite): mean cost / mean passive cost of each candidate,
+    from :func:`candidate_costs`' array and :func:`passive_costs`'."""
+    out = {}
+    for suite in dict.fromkeys(names):
+        idx = [j for j, n in enumerate(names) if n == suite]
+        out[suite] = np.nanmean(costs[:, idx], axis=(1, 2)) / np.nanmean(passive[idx])
     return out
 
 
@@ -189,12 +214,7 @@ def train_chosen_constant(
     names = [n for n, _, _ in jobs]
 
     def ratios(c: np.ndarray) -> dict[str, np.ndarray]:
-        costs = _costs(c, jobs, period, schedule)
-        out = {}
-        for suite in dict.fromkeys(names):
-            idx = [j for j, n in enumerate(names) if n == suite]
-            out[suite] = np.nanmean(costs[:, idx], axis=(1, 2)) / np.nanmean(passive[idx])
-        return out
+        return suite_ratios(_costs(c, jobs, period, schedule), names, passive)
 
     def score(c: np.ndarray) -> np.ndarray:
         return np.mean(list(ratios(c).values()), axis=0)

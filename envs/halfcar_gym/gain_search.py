@@ -134,21 +134,10 @@ def search_schedule(
     n_feat = len(FeatureGainSchedule.FEATURES)
 
     def ratios(w: np.ndarray) -> dict[str, np.ndarray]:
-        costs = np.full((len(w), len(jobs), max(len(s) for _, _, s in jobs)), np.nan)
-        for j, (_, sc, ss) in enumerate(jobs):
-            runs = ev.run_env(
-                _Population(w, scales, len(ss), schedule),
-                [(sc, [s for _ in range(len(w)) for s in ss])],
-                control_period=period,
-                env_overrides=gc.env_overrides(schedule),
-                env_id=_registration.BENCHMARK_GAIN_ENV_ID,
-            )[0]
-            costs[:, j, : len(ss)] = np.array([r["cost"] for r in runs]).reshape(len(w), len(ss))
-        out = {}
-        for suite in dict.fromkeys(names):
-            idx = [j for j, n in enumerate(names) if n == suite]
-            out[suite] = np.nanmean(costs[:, idx], axis=(1, 2)) / np.nanmean(passive[idx])
-        return out
+        costs = gc.candidate_costs(
+            lambda per: _Population(w, scales, per, schedule), len(w), jobs, period, schedule
+        )
+        return gc.suite_ratios(costs, names, passive)
 
     def score(w: np.ndarray) -> np.ndarray:
         return np.mean(list(ratios(w).values()), axis=0)

@@ -230,6 +230,13 @@ class SkyhookPolicy:
         return f"SkyhookPolicy(c_sky={self.c_sky:g})"
 
 
+def _gain_env_kwargs(actions: int) -> dict[str, Any]:
+    """The gain-mode env of a policy with 2 actions (the gains) or 4 (and the damper weights)."""
+    if actions == 4:
+        return {"action_mode": "gain", "gain_schedule": "gains_damper"}
+    return {"action_mode": "gain"}
+
+
 class ConstantGainPolicy:
     """The same gain-mode action for every car and step: ``(a_heave, a_pitch)`` in [-1, 1]², the
     switching gains ``k = (a + 1)/2 · k_max`` of the env's sliding law held constant, or with
@@ -253,9 +260,7 @@ class ConstantGainPolicy:
     def env_kwargs(self) -> dict[str, Any]:
         """What :func:`halfcar_gym.evaluate.evaluate` builds the env with: ``{"action_mode":
         "gain"}``, and ``"gain_schedule": "gains_damper"`` for four values."""
-        if len(self.gains) == 4:
-            return {"action_mode": "gain", "gain_schedule": "gains_damper"}
-        return {"action_mode": "gain"}
+        return _gain_env_kwargs(len(self.gains))
 
     def predict(
         self,
@@ -321,9 +326,7 @@ class FeatureGainSchedule:
     @property
     def env_kwargs(self) -> dict[str, Any]:
         """``{"action_mode": "gain"}``, with ``"gain_schedule": "gains_damper"`` for 4 actions."""
-        if self.weights.shape[0] == 4:
-            return {"action_mode": "gain", "gain_schedule": "gains_damper"}
-        return {"action_mode": "gain"}
+        return _gain_env_kwargs(self.weights.shape[0])
 
     @classmethod
     def features(cls, observation: np.ndarray) -> np.ndarray:
