@@ -430,7 +430,8 @@ def _train_params(pairs: Sequence[str] | None) -> dict[str, Any]:
                 f"halfcar-gym train: --params {pair!r}: expected KEY:VALUE, e.g. learning_rate:1e-4"
             )
         try:
-            out[key] = _number(value) if _number(value) is not None else yaml.safe_load(value)
+            number = _number(value)
+            out[key] = number if number is not None else yaml.safe_load(value)
         except yaml.YAMLError as e:
             raise SystemExit(f"halfcar-gym train: --params {pair!r}: VALUE is not YAML ({e})") from None
     return out

@@ -320,14 +320,7 @@ impl VecCore {
         let action_mode = ActionMode::parse(action_mode).map_err(to_py)?;
         let control_steps = control_steps(Some(control_period), dt)?;
         let gain_law = gain_law_from(gain_law_params)?;
-        let k_max = match k_max {
-            Some((a, b)) => [a, b],
-            // Gain mode's band at this control period (force mode never reads it).
-            None if action_mode == ActionMode::Gain => {
-                env::gain_band(&gain_law, control_steps as f64 * dt).map_err(to_py)?
-            }
-            None => defaults.k_max,
-        };
+        let band_k_max = k_max.is_none() && action_mode == ActionMode::Gain;
         let cfg = EnvConfig {
             params: params_from(params)?,
             road: road.map(|r| r.spec()).unwrap_or(defaults.road),
@@ -343,7 +336,7 @@ impl VecCore {
             observe_state,
             observe_force,
             terminate_on_travel,
-            k_max,
+            k_max: k_max.map_or(defaults.k_max, |(a, b)| [a, b]),
             gain_schedule: env::GainSchedule::parse(gain_schedule).map_err(to_py)?,
             damper_cancel_max,
             gain_law,
@@ -356,6 +349,8 @@ impl VecCore {
             road_history: road_history as usize,
             history: history as usize,
         };
+        // Gain mode's band at this control period and law (force mode never reads k_max).
+        let cfg = if band_k_max { cfg.with_gain_band().map_err(to_py)? } else { cfg };
         let n = num_envs as usize;
         let mut batch = Batch::new(cfg, n, num_threads as usize, seed).map_err(to_py)?;
         batch.set_autoreset(autoreset);
