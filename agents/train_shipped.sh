@@ -43,12 +43,17 @@ for seed in 0 1 2; do
   run ppo-force-sensors-history-linear-healthy "$seed" --algo ppo --action-mode force --observe sensors --history 15 \
       --action-scale 0.25 "${LIN[@]}" & wait
 done
+# SAC with a linear actor on the same observation (docs/results.md, "SAC with a linear actor"):
+# discount 0.95 (a 0.2 s horizon, longer than the 0.144 s wheelbase delay), target
+# entropy -4 (~25 N of exploration at 0.25 action scale), 64-64 critics; 150 k steps, a twentieth of PPO's.
+SL=(--params gamma:0.95 target_entropy:-4.0 "policy_kwargs:dict(log_std_init=-3, net_arch=dict(pi=[], qf=[64, 64]))")
+run sac-force-road-linear-healthy 0 --algo sac --action-mode force --road-history 32 --timesteps 150000 "${SL[@]}" & wait
 RL=(--algo ppo --action-mode force --faults curriculum --observe sensors --no-observe-fault --residual-on lqg)
 for seed in 1 2; do  # extra training seeds of the two best memory agents (docs/results.md)
   run ppo-force-road-healthy "$seed" --algo ppo --action-mode force "${RD[@]}" &
   run ppo-force-residual-lqg-curriculum "$seed" "${RL[@]}" & wait
 done
-for name in ppo-force-road-linear-healthy ppo-force-sensors-history-linear-healthy \
+for name in ppo-force-road-linear-healthy ppo-force-sensors-history-linear-healthy sac-force-road-linear-healthy \
             ppo-force-road-healthy ppo-force-sensors-history-healthy sac-force-road-healthy ppo-force-road-curriculum \
             ppo-force-residual-lqg-curriculum ppo-lstm-force-sensors-healthy \
             ppo-force-healthy ppo-force-curriculum ppo-force-curriculum-forcesensor ppo-force-sensors-curriculum \
