@@ -45,6 +45,11 @@ CONFIGS: dict[str, tuple[int, int, dict, str | None]] = {
         "rbf_fosmc_ftc",
     ),
     "ctrl_lqr_n37": (37, 2, dict(ROUGH, max_episode_steps=45), "lqr"),
+    "gain_n1024_1thr": (1024, 1, dict(ROUGH, action_mode="gain", max_episode_steps=120), None),
+    "gain_random_n37": (37, 2, dict(randomisation=DR, action_mode="gain", max_episode_steps=35), None),
+    "ctrl_fosmc_gain_n64": (64, 1, dict(ROUGH, action_mode="gain", max_episode_steps=110), "fosmc"),
+    "ctrl_rbf_fosmc_n37": (37, 2, dict(ROUGH, max_episode_steps=140), "rbf_fosmc"),
+    "ctrl_lqr_random_n37": (37, 2, dict(randomisation=DR, max_episode_steps=45), "lqr"),
 }
 
 
