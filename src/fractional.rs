@@ -288,6 +288,13 @@ impl GrunwaldLetnikov {
             + dot(&w[first..m], &self.buffer[..m - first])
     }
 
+    /// Hint the cache to load this operator's ring of past samples (a batch does this for the
+    /// cars it steps next).
+    #[inline(always)]
+    pub fn prefetch(&self) {
+        crate::cache::prefetch_slice(&self.buffer);
+    }
+
     /// Feed sample `x_k` and return the operator's output `y_k`. O(L), no allocation.
     #[inline]
     pub fn step(&mut self, x: f64) -> f64 {

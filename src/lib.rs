@@ -6,7 +6,8 @@
 //! * [`control`]: the reference controllers (sliding-mode family, RBF scheduling, FTC, LQR);
 //! * [`fractional`]: Grünwald–Letnikov and Oustaloup operators;
 //! * [`sim`]: one car, one run; [`rl`]: the RL episode, the batch of cars, samplers, policies;
-//! * [`snapshot`]: the byte format of saved states; [`memory`]: bounded allocations.
+//! * [`snapshot`]: the byte format of saved states; [`memory`]: bounded allocations;
+//!   [`cache`]: prefetch hints for batches.
 //!
 //! The numerical core has no Python in it; the bindings live in `python` behind the
 //! `python` feature.
@@ -14,6 +15,7 @@
 // Numeric kernels index several parallel fixed-size arrays by the same axle/node index.
 #![allow(clippy::needless_range_loop)]
 
+pub mod cache;
 pub mod control;
 pub mod error;
 pub mod fractional;

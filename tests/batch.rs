@@ -263,7 +263,7 @@ fn lock_step_groups_match_cars_stepped_one_by_one() {
     for step in 0..150 {
         let actions: [Action; 4] =
             std::array::from_fn(|i| action_of(&[action(step, i, 0), action(step, i, 1)]));
-        let results = EnvCar::step_autoreset_lanes(&mut group, actions);
+        let results = EnvCar::step_autoreset_lanes(&mut group, actions, &[]);
         for (i, (g, l)) in group.iter().zip(&mut lone).enumerate() {
             let r = l.step_autoreset(&actions[i]);
             assert_eq!(results[i].reward.to_bits(), r.reward.to_bits(), "car {i} step {step}");

@@ -124,6 +124,13 @@ impl Operator {
         }
     }
 
+    #[inline(always)]
+    fn prefetch(&self) {
+        if let Some(op) = &self.0 {
+            op.prefetch();
+        }
+    }
+
     fn reset(&mut self) {
         if let Some(op) = &mut self.0 {
             op.reset();
@@ -198,6 +205,22 @@ impl SlidingModeLaw {
         law.reset();
         law.reference = SkyhookReference::new(self.params.reference_hz, self.params.reference_damping);
         law
+    }
+
+    /// Pieces of [`SlidingModeLaw::prefetch`]: the law itself, then each operator's memory.
+    pub const PREFETCH_PIECES: usize = 5;
+
+    /// Hint the cache to load piece `piece` (`< PREFETCH_PIECES`) of what the next call reads:
+    /// 0 the law itself, 1-4 the fractional operators' memories (a batch spreads the pieces of
+    /// the cars it steps next over the current cars' plant steps).
+    #[inline(always)]
+    pub fn prefetch(&self, piece: usize) {
+        match piece {
+            0 => crate::cache::prefetch_slice(std::slice::from_ref(self)),
+            1..=2 => self.derivative[piece - 1].prefetch(),
+            3..=4 => self.integral[piece - 3].prefetch(),
+            _ => {}
+        }
     }
 
     /// The tuning.

@@ -101,6 +101,13 @@ pub struct Car {
 }
 
 impl Car {
+    /// Hint the cache to load what the next `steps` plant steps of this car read besides the
+    /// car itself: the road's delay line.
+    #[inline(always)]
+    pub fn prefetch(&self, steps: usize) {
+        self.road.prefetch(steps);
+    }
+
     /// A car with parameters `params` on `road`, actuator faults `fault`, plant step `dt` (s),
     /// at rest in static equilibrium, with random stream `seed`.
     pub fn new(params: Params, road: &RoadSpec, fault: Fault, dt: f64, seed: u64) -> Result<Self> {

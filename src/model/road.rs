@@ -524,6 +524,16 @@ impl RoadState {
         [self.front, self.rear]
     }
 
+    /// Hint the cache to load the part of the delay line the next control period of `steps`
+    /// plant steps writes and reads (the ring just past the write position).
+    #[inline(always)]
+    pub fn prefetch(&self, steps: usize) {
+        let len = self.history.len();
+        for ahead in (1..=steps + 2).step_by(crate::cache::LINE / 8).chain([steps + 2]) {
+            crate::cache::prefetch(&self.history[(self.slot + ahead) % len]);
+        }
+    }
+
     /// Advance one plant step and return the new heights `[front, rear]` (m).
     #[inline]
     pub fn advance(&mut self) -> [f64; 2] {

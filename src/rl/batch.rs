@@ -36,6 +36,9 @@ const MIN_CARS_PER_TASK: usize = 8;
 /// may be smaller and is stepped car by car.
 pub const LANES: usize = 4;
 
+/// How many groups ahead of the one it steps a batch prefetches.
+const AHEAD: usize = 1;
+
 /// Output rows of one step, `N` cars: `obs` N×D, `reward`, `terminated`, `truncated` N, `info`
 /// N×[`INFO_DIM`].
 #[derive(Debug)]
@@ -80,41 +83,51 @@ impl<'a> Part<'a> {
         )
     }
 
-    /// Step the cars on the calling thread, in groups of [`LANES`].
+    /// Step the cars on the calling thread, in groups of [`LANES`], each group's memory
+    /// prefetched while the group before it steps.
     fn step_serial(self, d: usize) {
         let StepBuffers { obs, reward, terminated, truncated, info } = self.out;
         let ad = self.ad;
-        for (((((cars, a), o), inf), r), (te, tr)) in self
-            .cars
-            .chunks_mut(LANES)
-            .zip(self.actions.chunks(ad * LANES))
+        let mut cars = self.cars;
+        let first = (AHEAD * LANES).min(cars.len());
+        EnvCar::prefetch_cars(&cars[..first], 0..first * EnvCar::PREFETCH_PIECES);
+        for ((((a, o), inf), r), (te, tr)) in self
+            .actions
+            .chunks(ad * LANES)
             .zip(obs.chunks_mut(d * LANES))
             .zip(info.chunks_mut(INFO_DIM * LANES))
             .zip(reward.chunks_mut(LANES))
             .zip(terminated.chunks_mut(LANES).zip(truncated.chunks_mut(LANES)))
         {
-            step_group(cars, a, ad, o, inf, r, te, tr, d);
+            let k = LANES.min(cars.len());
+            let (group, rest) = std::mem::take(&mut cars).split_at_mut(k);
+            let ahead = rest.get((AHEAD - 1) * LANES..).unwrap_or_default();
+            step_group(group, &ahead[..LANES.min(ahead.len())], a, ad, o, inf, r, te, tr, d);
+            cars = rest;
         }
     }
 
-    /// Step the cars in groups of [`LANES`] over the pool (inside it), at least
-    /// [`MIN_CARS_PER_TASK`] cars per rayon task.
+    /// Step the cars over the pool (inside it): rayon tasks of [`MIN_CARS_PER_TASK`] cars, each
+    /// stepped as [`Part::step_serial`] does.
     fn step_stealing(self, d: usize) {
         let StepBuffers { obs, reward, terminated, truncated, info } = self.out;
         let ad = self.ad;
+        const TASK: usize = MIN_CARS_PER_TASK;
         self.cars
-            .par_chunks_mut(LANES)
-            .zip(self.actions.par_chunks(ad * LANES))
-            .zip(obs.par_chunks_mut(d * LANES))
-            .zip(info.par_chunks_mut(INFO_DIM * LANES))
+            .par_chunks_mut(TASK)
+            .zip(self.actions.par_chunks(ad * TASK))
+            .zip(obs.par_chunks_mut(d * TASK))
+            .zip(info.par_chunks_mut(INFO_DIM * TASK))
             .zip(
                 reward
-                    .par_chunks_mut(LANES)
-                    .zip(terminated.par_chunks_mut(LANES))
-                    .zip(truncated.par_chunks_mut(LANES)),
+                    .par_chunks_mut(TASK)
+                    .zip(terminated.par_chunks_mut(TASK))
+                    .zip(truncated.par_chunks_mut(TASK)),
             )
-            .with_min_len(MIN_CARS_PER_TASK / LANES)
-            .for_each(|((((cars, a), o), inf), ((r, te), tr))| step_group(cars, a, ad, o, inf, r, te, tr, d));
+            .for_each(|((((cars, actions), obs), info), ((reward, terminated), truncated))| {
+                let out = StepBuffers { obs, reward, terminated, truncated, info };
+                Part { cars, actions, ad, out }.step_serial(d)
+            });
     }
 
     /// Step the cars on the pool threads `lo..hi` (inside the pool), an equal share of whole
@@ -140,12 +153,13 @@ impl<'a> Part<'a> {
     }
 }
 
-/// Step one group of at most [`LANES`] cars (lock-step when full) and write their rows
-/// (observations of length `d`).
+/// Step one group of at most [`LANES`] cars (lock-step when full, prefetching the cars
+/// `ahead`) and write their rows (observations of length `d`).
 #[allow(clippy::too_many_arguments)]
 #[inline]
 fn step_group(
     cars: &mut [EnvCar],
+    ahead: &[EnvCar],
     a: &[f64],
     ad: usize,
     o: &mut [f32],
@@ -157,8 +171,8 @@ fn step_group(
 ) {
     let mut res = [StepResult::default(); LANES];
     if let Ok(full) = <&mut [EnvCar; LANES]>::try_from(&mut *cars) {
-        res =
-            EnvCar::step_autoreset_lanes(full, std::array::from_fn(|l| action_of(&a[ad * l..ad * (l + 1)])));
+        let actions = std::array::from_fn(|l| action_of(&a[ad * l..ad * (l + 1)]));
+        res = EnvCar::step_autoreset_lanes(full, actions, ahead);
     } else {
         for (l, car) in cars.iter_mut().enumerate() {
             res[l] = car.step_autoreset(&a[ad * l..ad * (l + 1)]);

@@ -1030,6 +1030,41 @@ impl EnvCar {
         }
     }
 
+    /// Pieces of [`EnvCar::prefetch`].
+    pub const PREFETCH_PIECES: usize = 3 + SlidingModeLaw::PREFETCH_PIECES;
+
+    /// Hint the cache to load piece `piece` (`< PREFETCH_PIECES`) of what this car's next step
+    /// reads: 0-1 the car itself (two halves), 2 its road's delay line, then its gain-mode law's
+    /// pieces. A batch spreads the pieces of the cars it steps next over the current cars' plant
+    /// steps, so that their loads overlap arithmetic without a burst of misses.
+    #[inline(always)]
+    pub fn prefetch(&self, piece: usize) {
+        let bytes = std::mem::size_of::<Self>();
+        let this = std::ptr::from_ref(self).cast::<u8>();
+        match piece {
+            0 => crate::cache::prefetch_bytes(this, bytes / 2),
+            1 => crate::cache::prefetch_bytes(this.wrapping_add(bytes / 2), bytes - bytes / 2),
+            2 => self.car.prefetch(self.cfg.control_steps),
+            _ => {
+                if let Some(law) = &self.law {
+                    law.prefetch(piece - 3);
+                }
+            }
+        }
+    }
+
+    /// Pieces `pieces` of the prefetch of `cars` (piece `k` is piece `k % PREFETCH_PIECES` of
+    /// car `k / PREFETCH_PIECES`; past the last car, nothing). Out of line, so that the hint
+    /// code stays out of the lock-step kernel it is called from.
+    #[inline(never)]
+    pub fn prefetch_cars(cars: &[EnvCar], pieces: std::ops::Range<usize>) {
+        for piece in pieces {
+            if let Some(car) = cars.get(piece / Self::PREFETCH_PIECES) {
+                car.prefetch(piece % Self::PREFETCH_PIECES);
+            }
+        }
+    }
+
     /// Whether the episode has ended (the next [`EnvCar::step_autoreset`] resets).
     pub fn needs_reset(&self) -> bool {
         self.needs_reset
@@ -1091,14 +1126,19 @@ impl EnvCar {
     /// calls give: while every car's period runs, the cars' plant steps go in lock-step
     /// ([`Car::step_lanes_with`], their parameters gathered once per period); a car whose period
     /// ends early (termination) leaves the group and the others finish one by one. A group with a
-    /// car to reset (or the test hook) is stepped one car at a time.
+    /// car to reset (or the test hook) is stepped one car at a time. The cars `ahead` (those a
+    /// batch steps next) are prefetched ([`EnvCar::prefetch`]), piece by piece over the plant
+    /// steps.
     #[inline]
     pub fn step_autoreset_lanes<const L: usize>(
         cars: &mut [EnvCar; L],
         actions: [Action; L],
+        ahead: &[EnvCar],
     ) -> [StepResult; L] {
         let control_steps = cars.first().map_or(0, |c| c.cfg.control_steps);
+        let pieces = ahead.len() * Self::PREFETCH_PIECES;
         if cars.iter().any(|c| c.needs_reset || c.panic_next_step || c.cfg.control_steps != control_steps) {
+            Self::prefetch_cars(ahead, 0..pieces);
             let mut out = [StepResult::default(); L];
             for ((car, a), o) in cars.iter_mut().zip(actions).zip(&mut out) {
                 *o = car.step_autoreset(&a);
@@ -1109,6 +1149,8 @@ impl EnvCar {
         let mut done = 0;
         let mut running = [true; L];
         let lanes = Car::lane_params(cars.each_ref().map(|c| &c.car));
+        let per_step = pieces.div_ceil(control_steps.max(1));
+        let mut piece = 0;
         while done < control_steps && running.iter().all(|&r| r) {
             Car::step_lanes_with(
                 &lanes,
@@ -1116,6 +1158,10 @@ impl EnvCar {
                 periods.map(|p| p.command),
             );
             done += 1;
+            if piece < pieces {
+                Self::prefetch_cars(ahead, piece..piece + per_step);
+                piece += per_step;
+            }
             for ((car, period), run) in cars.iter_mut().zip(&mut periods).zip(&mut running) {
                 let rec = *car.car.last();
                 *run = !car.after_plant_step(period, &rec);
