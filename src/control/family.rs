@@ -37,6 +37,10 @@ pub trait Controller: Send + Sync {
         [0.0; 2]
     }
 
+    /// Hint the cache to load the memory the next [`Controller::command`] reads (a batch does
+    /// this for the controllers it asks next); nothing by default.
+    fn prefetch(&self) {}
+
     /// The controller's memory (not its tuning, nor what derives from it) for a snapshot.
     fn snapshot(&self) -> ControllerSnapshot<'_> {
         ControllerSnapshot::Stateless
@@ -288,6 +292,10 @@ impl Controller for FixedGain {
         self.law.demand(car, gains)
     }
 
+    fn prefetch(&self) {
+        (0..SlidingModeLaw::PREFETCH_PIECES).for_each(|k| self.law.prefetch(k));
+    }
+
     fn sliding(&self) -> [f64; 4] {
         self.law.last_sliding()
     }
@@ -351,6 +359,11 @@ impl Controller for RbfScheduled {
 
     fn gains(&self) -> [f64; 2] {
         [self.rbf[0].gain(), self.rbf[1].gain()]
+    }
+
+    fn prefetch(&self) {
+        crate::cache::prefetch_slice(std::slice::from_ref(self));
+        (1..SlidingModeLaw::PREFETCH_PIECES).for_each(|k| self.law.prefetch(k));
     }
 
     fn snapshot(&self) -> ControllerSnapshot<'_> {

@@ -541,26 +541,37 @@ impl Batch {
         let (controllers, slots) = policy.parts();
         match &self.pool {
             Some(pool) if n >= PARALLEL_THRESHOLD => pool.install(|| {
+                const TASK: usize = MIN_CARS_PER_TASK;
                 self.cars
-                    .par_iter()
-                    .zip(controllers.par_iter_mut())
-                    .zip(slots.par_iter_mut())
-                    .zip(out.par_chunks_exact_mut(ad))
-                    .with_min_len(MIN_CARS_PER_TASK)
-                    .for_each(|(((car, c), s), o)| policy::act(car, c.as_mut(), s, o))
+                    .par_chunks(TASK)
+                    .zip(controllers.par_chunks_mut(TASK))
+                    .zip(slots.par_chunks_mut(TASK))
+                    .zip(out.par_chunks_mut(ad * TASK))
+                    .for_each(|(((cars, c), s), o)| act_serial(cars, c, s, o, ad))
             }),
-            _ => {
-                for (((car, c), s), o) in self
-                    .cars
-                    .iter()
-                    .zip(controllers.iter_mut())
-                    .zip(slots.iter_mut())
-                    .zip(out.chunks_exact_mut(ad))
-                {
-                    policy::act(car, c.as_mut(), s, o);
-                }
-            }
+            _ => act_serial(&self.cars, controllers, slots, out, ad),
         }
         Ok(())
     }
 }
+
+/// [`policy::act`] of each car's controller in turn, the controller [`ACT_AHEAD`] places on
+/// and its car prefetched.
+fn act_serial(
+    cars: &[EnvCar],
+    controllers: &mut [Box<dyn crate::control::Controller>],
+    slots: &mut [policy::Slot],
+    out: &mut [f32],
+    ad: usize,
+) {
+    for (k, ((car, s), o)) in cars.iter().zip(slots.iter_mut()).zip(out.chunks_exact_mut(ad)).enumerate() {
+        if let (Some(next), Some(c)) = (cars.get(k + ACT_AHEAD), controllers.get(k + ACT_AHEAD)) {
+            c.prefetch();
+            crate::cache::prefetch_slice(std::slice::from_ref(next));
+        }
+        policy::act(car, controllers[k].as_mut(), s, o);
+    }
+}
+
+/// How many cars ahead of the one it asks [`Batch::reference_actions`] prefetches.
+const ACT_AHEAD: usize = 2;

@@ -12,7 +12,9 @@
 //!   road as independent of the front; kept to show what the wheelbase delay is worth.
 //!
 //! Each designs for the car it drives (parameters, plant step, road speed and rear delay) when
-//! it first sees it, and redesigns when any of these change; designs are cached per controller.
+//! it first sees it, and redesigns when any of these change; designs are cached per controller
+//! and shared between controllers through a process-wide cache (cars of equal parameters share
+//! one design).
 pub mod independent_road;
 pub mod riccati;
 pub mod road_register;
@@ -28,6 +30,7 @@ use crate::model::fault::FaultKind;
 use crate::model::road::RoadState;
 use crate::rl::env::RewardWeights;
 use serde::{Deserialize, Serialize};
+use std::sync::{Arc, Mutex, OnceLock};
 
 /// Largest preview, s.
 pub const MAX_PREVIEW_S: f64 = 5.0;
@@ -35,6 +38,34 @@ pub const MAX_PREVIEW_S: f64 = 5.0;
 pub const EFFECTIVENESS_STEP: f64 = 0.05;
 /// Designs a controller keeps (the last ones used).
 pub const DESIGN_CACHE: usize = 8;
+/// Designs kept by the process-wide cache the controllers share.
+const SHARED_DESIGNS: usize = 16;
+
+/// A design and what it is for; `None` marks a spec whose design failed (passive).
+type Entry = (RegisterSpec, Option<Arc<RegisterDesign>>);
+
+/// The design for `spec`, from the process-wide cache: controllers of cars with equal
+/// parameters (a batch without domain randomisation) solve the Riccati equation once and hold
+/// one copy of the gains. A design is a pure function of its spec, so sharing changes no value.
+/// The lock is not held while designing.
+fn shared_design(spec: &RegisterSpec) -> Option<Arc<RegisterDesign>> {
+    static CACHE: OnceLock<Mutex<Vec<Entry>>> = OnceLock::new();
+    let cache = CACHE.get_or_init(Default::default);
+    let find = |entries: &[Entry]| entries.iter().find(|(s, _)| s == spec).map(|(_, d)| d.clone());
+    if let Some(d) = find(&cache.lock().unwrap_or_else(|e| e.into_inner())) {
+        return d;
+    }
+    let made = road_register::design(spec).ok().map(Arc::new);
+    let mut entries = cache.lock().unwrap_or_else(|e| e.into_inner());
+    if let Some(d) = find(&entries) {
+        return d;
+    }
+    if entries.len() >= SHARED_DESIGNS {
+        entries.remove(0);
+    }
+    entries.push((spec.clone(), made.clone()));
+    made
+}
 
 /// Tuning of the LQR controllers: the cost weights (defaults [`RewardWeights::default`]), the road
 /// speed of a design before the controller sees a car, and the preview.
@@ -131,8 +162,8 @@ pub struct Lqr {
     knows: LqrKnows,
     params: LqrParams,
     period: f64,
-    /// Designs, the one in use first; `None` marks a spec whose design failed (passive).
-    cache: Vec<(RegisterSpec, Option<RegisterDesign>)>,
+    /// Designs (shared with other controllers, [`shared_design`]), the one in use first.
+    cache: Vec<Entry>,
     /// The road run ahead of the car by the preview (`lqr_preview`; built at the first command
     /// of an episode).
     ahead: Option<RoadState>,
@@ -152,7 +183,7 @@ impl Lqr {
 
     /// The design in use (after the first command).
     pub fn design(&self) -> Option<&RegisterDesign> {
-        self.cache.first().and_then(|(_, d)| d.as_ref())
+        self.cache.first().and_then(|(_, d)| d.as_deref())
     }
 
     /// The spec this controller designs for on `car` now, and the known force offsets (N).
@@ -187,7 +218,7 @@ impl Lqr {
             }
             return;
         }
-        let design = road_register::design(&spec).ok();
+        let design = shared_design(&spec);
         self.cache.truncate(DESIGN_CACHE - 1);
         self.cache.insert(0, (spec, design));
     }
@@ -213,7 +244,7 @@ impl Controller for Lqr {
         if self.cache.first().is_none_or(|(s, _)| *s != spec) {
             self.use_design(spec);
         }
-        let Some(design) = self.cache.first().and_then(|(_, d)| d.as_ref()) else { return [0.0; 2] };
+        let Some(design) = self.cache.first().and_then(|(_, d)| d.as_deref()) else { return [0.0; 2] };
         let road = car.road_state();
         let x = car.state();
         let pv = design.spec.preview_steps;
