@@ -38,6 +38,9 @@ pub const LANES: usize = 4;
 
 /// How many groups ahead of the one it steps a batch prefetches.
 const AHEAD: usize = 1;
+/// Smallest batch that prefetches (a smaller one stays in the core's L2 from step to step,
+/// where the hints only cost).
+pub const PREFETCH_MIN_CARS: usize = 128;
 
 /// Output rows of one step, `N` cars: `obs` N×D, `reward`, `terminated`, `truncated` N, `info`
 /// N×[`INFO_DIM`].
@@ -62,6 +65,8 @@ struct Part<'a> {
     /// Values per car's action.
     ad: usize,
     out: StepBuffers<'a>,
+    /// Whether to prefetch the cars ahead ([`PREFETCH_MIN_CARS`]).
+    prefetch: bool,
 }
 
 impl<'a> Part<'a> {
@@ -76,10 +81,10 @@ impl<'a> Part<'a> {
         );
         let left = StepBuffers { obs: o.0, reward: r.0, terminated: te.0, truncated: tr.0, info: inf.0 };
         let right = StepBuffers { obs: o.1, reward: r.1, terminated: te.1, truncated: tr.1, info: inf.1 };
-        let ad = self.ad;
+        let (ad, prefetch) = (self.ad, self.prefetch);
         (
-            Part { cars: cars.0, actions: a.0, ad, out: left },
-            Part { cars: cars.1, actions: a.1, ad, out: right },
+            Part { cars: cars.0, actions: a.0, ad, out: left, prefetch },
+            Part { cars: cars.1, actions: a.1, ad, out: right, prefetch },
         )
     }
 
@@ -89,7 +94,8 @@ impl<'a> Part<'a> {
         let StepBuffers { obs, reward, terminated, truncated, info } = self.out;
         let ad = self.ad;
         let mut cars = self.cars;
-        let first = (AHEAD * LANES).min(cars.len());
+        let reach = if self.prefetch { AHEAD * LANES } else { 0 };
+        let first = reach.min(cars.len());
         EnvCar::prefetch_cars(&cars[..first], 0..first * EnvCar::PREFETCH_PIECES);
         for ((((a, o), inf), r), (te, tr)) in self
             .actions
@@ -102,7 +108,7 @@ impl<'a> Part<'a> {
             let k = LANES.min(cars.len());
             let (group, rest) = std::mem::take(&mut cars).split_at_mut(k);
             let ahead = rest.get((AHEAD - 1) * LANES..).unwrap_or_default();
-            step_group(group, &ahead[..LANES.min(ahead.len())], a, ad, o, inf, r, te, tr, d);
+            step_group(group, &ahead[..reach.min(ahead.len())], a, ad, o, inf, r, te, tr, d);
             cars = rest;
         }
     }
@@ -111,7 +117,7 @@ impl<'a> Part<'a> {
     /// stepped as [`Part::step_serial`] does.
     fn step_stealing(self, d: usize) {
         let StepBuffers { obs, reward, terminated, truncated, info } = self.out;
-        let ad = self.ad;
+        let (ad, prefetch) = (self.ad, self.prefetch);
         const TASK: usize = MIN_CARS_PER_TASK;
         self.cars
             .par_chunks_mut(TASK)
@@ -126,7 +132,7 @@ impl<'a> Part<'a> {
             )
             .for_each(|((((cars, actions), obs), info), ((reward, terminated), truncated))| {
                 let out = StepBuffers { obs, reward, terminated, truncated, info };
-                Part { cars, actions, ad, out }.step_serial(d)
+                Part { cars, actions, ad, out, prefetch }.step_serial(d)
             });
     }
 
@@ -493,7 +499,8 @@ impl Batch {
         let d = self.obs_dim;
         let chunk = (chunk / LANES).max(1) * LANES;
         let ad = self.action_dim();
-        let mut rest = Part { cars: &mut self.cars, actions, ad, out };
+        let prefetch = self.cars.len() >= PREFETCH_MIN_CARS;
+        let mut rest = Part { cars: &mut self.cars, actions, ad, out, prefetch };
         let mut done = 0;
         loop {
             let k = rest.cars.len().min(chunk);
@@ -539,6 +546,7 @@ impl Batch {
             ));
         }
         let (controllers, slots) = policy.parts();
+        let prefetch = n >= PREFETCH_MIN_CARS;
         match &self.pool {
             Some(pool) if n >= PARALLEL_THRESHOLD => pool.install(|| {
                 const TASK: usize = MIN_CARS_PER_TASK;
@@ -547,25 +555,26 @@ impl Batch {
                     .zip(controllers.par_chunks_mut(TASK))
                     .zip(slots.par_chunks_mut(TASK))
                     .zip(out.par_chunks_mut(ad * TASK))
-                    .for_each(|(((cars, c), s), o)| act_serial(cars, c, s, o, ad))
+                    .for_each(|(((cars, c), s), o)| act_serial(cars, c, s, o, ad, prefetch))
             }),
-            _ => act_serial(&self.cars, controllers, slots, out, ad),
+            _ => act_serial(&self.cars, controllers, slots, out, ad, prefetch),
         }
         Ok(())
     }
 }
 
-/// [`policy::act`] of each car's controller in turn, the controller [`ACT_AHEAD`] places on
-/// and its car prefetched.
+/// [`policy::act`] of each car's controller in turn (with `prefetch`, the controller
+/// [`ACT_AHEAD`] places on and its car prefetched).
 fn act_serial(
     cars: &[EnvCar],
     controllers: &mut [Box<dyn crate::control::Controller>],
     slots: &mut [policy::Slot],
     out: &mut [f32],
     ad: usize,
+    prefetch: bool,
 ) {
     for (k, ((car, s), o)) in cars.iter().zip(slots.iter_mut()).zip(out.chunks_exact_mut(ad)).enumerate() {
-        if let (Some(next), Some(c)) = (cars.get(k + ACT_AHEAD), controllers.get(k + ACT_AHEAD)) {
+        if let (true, Some(next), Some(c)) = (prefetch, cars.get(k + ACT_AHEAD), controllers.get(k + ACT_AHEAD)) {
             c.prefetch();
             crate::cache::prefetch_slice(std::slice::from_ref(next));
         }
