@@ -1129,8 +1129,38 @@ impl EnvCar {
     /// car to reset (or the test hook) is stepped one car at a time. The cars `ahead` (those a
     /// batch steps next) are prefetched ([`EnvCar::prefetch`]), piece by piece over the plant
     /// steps.
+    ///
+    /// On an x86-64 CPU with AVX2 the same code runs compiled for AVX2 (a lane group of 4 f64 is
+    /// one 256-bit register instead of two 128-bit ones); Rust never contracts `a·b + c` into
+    /// an FMA and AVX2 does not reorder sums, so the values are the same bits.
     #[inline]
     pub fn step_autoreset_lanes<const L: usize>(
+        cars: &mut [EnvCar; L],
+        actions: [Action; L],
+        ahead: &[EnvCar],
+    ) -> [StepResult; L] {
+        #[cfg(target_arch = "x86_64")]
+        if std::arch::is_x86_feature_detected!("avx2") {
+            // SAFETY: the CPU has AVX2 (checked just above).
+            return unsafe { Self::step_lanes_avx2(cars, actions, ahead) };
+        }
+        Self::step_lanes_body(cars, actions, ahead)
+    }
+
+    /// [`EnvCar::step_autoreset_lanes`] compiled for AVX2.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    fn step_lanes_avx2<const L: usize>(
+        cars: &mut [EnvCar; L],
+        actions: [Action; L],
+        ahead: &[EnvCar],
+    ) -> [StepResult; L] {
+        Self::step_lanes_body(cars, actions, ahead)
+    }
+
+    /// The body of [`EnvCar::step_autoreset_lanes`].
+    #[inline(always)]
+    fn step_lanes_body<const L: usize>(
         cars: &mut [EnvCar; L],
         actions: [Action; L],
         ahead: &[EnvCar],
