@@ -574,7 +574,9 @@ fn act_serial(
     prefetch: bool,
 ) {
     for (k, ((car, s), o)) in cars.iter().zip(slots.iter_mut()).zip(out.chunks_exact_mut(ad)).enumerate() {
-        if let (true, Some(next), Some(c)) = (prefetch, cars.get(k + ACT_AHEAD), controllers.get(k + ACT_AHEAD)) {
+        if let (true, Some(next), Some(c)) =
+            (prefetch, cars.get(k + ACT_AHEAD), controllers.get(k + ACT_AHEAD))
+        {
             c.prefetch();
             crate::cache::prefetch_slice(std::slice::from_ref(next));
         }
