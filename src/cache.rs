@@ -5,14 +5,15 @@
 /// Bytes per cache line (x86-64 and most ARM cores).
 pub const LINE: usize = 64;
 
-/// Hint that the cache line holding `p` will be read soon (into all cache levels).
+/// Hint that the cache line holding `p` will be read soon (into L2 and the levels below it:
+/// `prefetcht1`, which measured slightly faster than into L1 for a batch's next cars).
 #[inline(always)]
 pub fn prefetch<T>(p: *const T) {
     #[cfg(target_arch = "x86_64")]
-    // SAFETY: `prefetcht0` is SSE, part of the x86-64 baseline every build targets; it reads no
+    // SAFETY: `prefetcht1` is SSE, part of the x86-64 baseline every build targets; it reads no
     // data, cannot fault on any address, and changes no architectural state.
     unsafe {
-        std::arch::x86_64::_mm_prefetch::<{ std::arch::x86_64::_MM_HINT_T0 }>(p.cast());
+        std::arch::x86_64::_mm_prefetch::<{ std::arch::x86_64::_MM_HINT_T1 }>(p.cast());
     }
     #[cfg(not(target_arch = "x86_64"))]
     let _ = p;
