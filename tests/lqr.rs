@@ -251,3 +251,28 @@ fn lqr_reads_the_road_ring_and_preview_reads_ahead() {
         .unwrap_err();
     assert!(err.to_string().contains("lqr_preview_s"), "{err}");
 }
+
+/// Controllers of cars with equal parameters share one design (one Riccati solve, one copy of
+/// the gains); a car with other parameters gets its own; commands are those of a controller
+/// designing alone (a design is a pure function of its spec).
+#[test]
+fn lqr_controllers_share_designs_of_equal_cars() {
+    let period = 1e-2;
+    let new = || Lqr::new(LqrKnows::Delay, LqrParams::default(), period).unwrap();
+    let (mut a, mut b, mut other) = (new(), new(), new());
+    let c = car(Params::default(), 60.0 / 3.6, 0);
+    let same = car(Params::default(), 60.0 / 3.6, 5);
+    let heavy = car(Params { body_mass: 650.0, ..Params::default() }, 60.0 / 3.6, 1);
+    let (ua, ub, uo) = (a.command(&c), b.command(&same), other.command(&heavy));
+    let (da, db, dother) = (a.design().unwrap(), b.design().unwrap(), other.design().unwrap());
+    assert!(std::ptr::eq(da, db), "equal cars share one design");
+    assert!(!std::ptr::eq(da, dother), "another car has its own");
+    let spec = da.spec.clone();
+    let alone = road_register::design(&spec).unwrap();
+    assert_eq!((da.kx, &da.kr, da.kb), (alone.kx, &alone.kr, alone.kb));
+    let x = c.state();
+    let road = c.road_state();
+    assert_eq!(ua, alone.command(x, |i| road.front_ago(i), [0.0; 2]));
+    assert_eq!(b.command(&same), ub);
+    assert_ne!(ua, uo);
+}
