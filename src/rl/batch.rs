@@ -36,8 +36,6 @@ const MIN_CARS_PER_TASK: usize = 8;
 /// may be smaller and is stepped car by car.
 pub const LANES: usize = 4;
 
-/// How many groups ahead of the one it steps a batch prefetches.
-const AHEAD: usize = 1;
 /// Smallest batch that prefetches (a smaller one stays in the core's L2 from step to step,
 /// where the hints only cost).
 pub const PREFETCH_MIN_CARS: usize = 128;
@@ -94,7 +92,7 @@ impl<'a> Part<'a> {
         let StepBuffers { obs, reward, terminated, truncated, info } = self.out;
         let ad = self.ad;
         let mut cars = self.cars;
-        let reach = if self.prefetch { AHEAD * LANES } else { 0 };
+        let reach = if self.prefetch { LANES } else { 0 };
         let first = reach.min(cars.len());
         EnvCar::prefetch_cars(&cars[..first], 0..first * EnvCar::PREFETCH_PIECES);
         for ((((a, o), inf), r), (te, tr)) in self
@@ -107,8 +105,7 @@ impl<'a> Part<'a> {
         {
             let k = LANES.min(cars.len());
             let (group, rest) = std::mem::take(&mut cars).split_at_mut(k);
-            let ahead = rest.get((AHEAD - 1) * LANES..).unwrap_or_default();
-            step_group(group, &ahead[..reach.min(ahead.len())], a, ad, o, inf, r, te, tr, d);
+            step_group(group, &rest[..reach.min(rest.len())], a, ad, o, inf, r, te, tr, d);
             cars = rest;
         }
     }
