@@ -36,6 +36,10 @@ const MIN_CARS_PER_TASK: usize = 8;
 /// may be smaller and is stepped car by car.
 pub const LANES: usize = 4;
 
+/// Smallest batch that prefetches (a smaller one stays in the core's L2 from step to step,
+/// where the hints only cost).
+pub const PREFETCH_MIN_CARS: usize = 128;
+
 /// Output rows of one step, `N` cars: `obs` N×D, `reward`, `terminated`, `truncated` N, `info`
 /// N×[`INFO_DIM`].
 #[derive(Debug)]
@@ -59,6 +63,8 @@ struct Part<'a> {
     /// Values per car's action.
     ad: usize,
     out: StepBuffers<'a>,
+    /// Whether to prefetch the cars ahead ([`PREFETCH_MIN_CARS`]).
+    prefetch: bool,
 }
 
 impl<'a> Part<'a> {
@@ -73,48 +79,58 @@ impl<'a> Part<'a> {
         );
         let left = StepBuffers { obs: o.0, reward: r.0, terminated: te.0, truncated: tr.0, info: inf.0 };
         let right = StepBuffers { obs: o.1, reward: r.1, terminated: te.1, truncated: tr.1, info: inf.1 };
-        let ad = self.ad;
+        let (ad, prefetch) = (self.ad, self.prefetch);
         (
-            Part { cars: cars.0, actions: a.0, ad, out: left },
-            Part { cars: cars.1, actions: a.1, ad, out: right },
+            Part { cars: cars.0, actions: a.0, ad, out: left, prefetch },
+            Part { cars: cars.1, actions: a.1, ad, out: right, prefetch },
         )
     }
 
-    /// Step the cars on the calling thread, in groups of [`LANES`].
+    /// Step the cars on the calling thread, in groups of [`LANES`], each group's memory
+    /// prefetched while the group before it steps.
     fn step_serial(self, d: usize) {
         let StepBuffers { obs, reward, terminated, truncated, info } = self.out;
         let ad = self.ad;
-        for (((((cars, a), o), inf), r), (te, tr)) in self
-            .cars
-            .chunks_mut(LANES)
-            .zip(self.actions.chunks(ad * LANES))
+        let mut cars = self.cars;
+        let reach = if self.prefetch { LANES } else { 0 };
+        let first = reach.min(cars.len());
+        EnvCar::prefetch_cars(&cars[..first], 0..first * EnvCar::PREFETCH_PIECES);
+        for ((((a, o), inf), r), (te, tr)) in self
+            .actions
+            .chunks(ad * LANES)
             .zip(obs.chunks_mut(d * LANES))
             .zip(info.chunks_mut(INFO_DIM * LANES))
             .zip(reward.chunks_mut(LANES))
             .zip(terminated.chunks_mut(LANES).zip(truncated.chunks_mut(LANES)))
         {
-            step_group(cars, a, ad, o, inf, r, te, tr, d);
+            let k = LANES.min(cars.len());
+            let (group, rest) = std::mem::take(&mut cars).split_at_mut(k);
+            step_group(group, &rest[..reach.min(rest.len())], a, ad, o, inf, r, te, tr, d);
+            cars = rest;
         }
     }
 
-    /// Step the cars in groups of [`LANES`] over the pool (inside it), at least
-    /// [`MIN_CARS_PER_TASK`] cars per rayon task.
+    /// Step the cars over the pool (inside it): rayon tasks of [`MIN_CARS_PER_TASK`] cars, each
+    /// stepped as [`Part::step_serial`] does.
     fn step_stealing(self, d: usize) {
         let StepBuffers { obs, reward, terminated, truncated, info } = self.out;
-        let ad = self.ad;
+        let (ad, prefetch) = (self.ad, self.prefetch);
+        const TASK: usize = MIN_CARS_PER_TASK;
         self.cars
-            .par_chunks_mut(LANES)
-            .zip(self.actions.par_chunks(ad * LANES))
-            .zip(obs.par_chunks_mut(d * LANES))
-            .zip(info.par_chunks_mut(INFO_DIM * LANES))
+            .par_chunks_mut(TASK)
+            .zip(self.actions.par_chunks(ad * TASK))
+            .zip(obs.par_chunks_mut(d * TASK))
+            .zip(info.par_chunks_mut(INFO_DIM * TASK))
             .zip(
                 reward
-                    .par_chunks_mut(LANES)
-                    .zip(terminated.par_chunks_mut(LANES))
-                    .zip(truncated.par_chunks_mut(LANES)),
+                    .par_chunks_mut(TASK)
+                    .zip(terminated.par_chunks_mut(TASK))
+                    .zip(truncated.par_chunks_mut(TASK)),
             )
-            .with_min_len(MIN_CARS_PER_TASK / LANES)
-            .for_each(|((((cars, a), o), inf), ((r, te), tr))| step_group(cars, a, ad, o, inf, r, te, tr, d));
+            .for_each(|((((cars, actions), obs), info), ((reward, terminated), truncated))| {
+                let out = StepBuffers { obs, reward, terminated, truncated, info };
+                Part { cars, actions, ad, out, prefetch }.step_serial(d)
+            });
     }
 
     /// Step the cars on the pool threads `lo..hi` (inside the pool), an equal share of whole
@@ -140,12 +156,13 @@ impl<'a> Part<'a> {
     }
 }
 
-/// Step one group of at most [`LANES`] cars (lock-step when full) and write their rows
-/// (observations of length `d`).
+/// Step one group of at most [`LANES`] cars (lock-step when full, prefetching the cars
+/// `ahead`) and write their rows (observations of length `d`).
 #[allow(clippy::too_many_arguments)]
 #[inline]
 fn step_group(
     cars: &mut [EnvCar],
+    ahead: &[EnvCar],
     a: &[f64],
     ad: usize,
     o: &mut [f32],
@@ -157,8 +174,8 @@ fn step_group(
 ) {
     let mut res = [StepResult::default(); LANES];
     if let Ok(full) = <&mut [EnvCar; LANES]>::try_from(&mut *cars) {
-        res =
-            EnvCar::step_autoreset_lanes(full, std::array::from_fn(|l| action_of(&a[ad * l..ad * (l + 1)])));
+        let actions = std::array::from_fn(|l| action_of(&a[ad * l..ad * (l + 1)]));
+        res = EnvCar::step_autoreset_lanes(full, actions, ahead);
     } else {
         for (l, car) in cars.iter_mut().enumerate() {
             res[l] = car.step_autoreset(&a[ad * l..ad * (l + 1)]);
@@ -479,7 +496,8 @@ impl Batch {
         let d = self.obs_dim;
         let chunk = (chunk / LANES).max(1) * LANES;
         let ad = self.action_dim();
-        let mut rest = Part { cars: &mut self.cars, actions, ad, out };
+        let prefetch = self.cars.len() >= PREFETCH_MIN_CARS;
+        let mut rest = Part { cars: &mut self.cars, actions, ad, out, prefetch };
         let mut done = 0;
         loop {
             let k = rest.cars.len().min(chunk);
@@ -525,28 +543,43 @@ impl Batch {
             ));
         }
         let (controllers, slots) = policy.parts();
+        let prefetch = n >= PREFETCH_MIN_CARS;
         match &self.pool {
             Some(pool) if n >= PARALLEL_THRESHOLD => pool.install(|| {
+                const TASK: usize = MIN_CARS_PER_TASK;
                 self.cars
-                    .par_iter()
-                    .zip(controllers.par_iter_mut())
-                    .zip(slots.par_iter_mut())
-                    .zip(out.par_chunks_exact_mut(ad))
-                    .with_min_len(MIN_CARS_PER_TASK)
-                    .for_each(|(((car, c), s), o)| policy::act(car, c.as_mut(), s, o))
+                    .par_chunks(TASK)
+                    .zip(controllers.par_chunks_mut(TASK))
+                    .zip(slots.par_chunks_mut(TASK))
+                    .zip(out.par_chunks_mut(ad * TASK))
+                    .for_each(|(((cars, c), s), o)| act_serial(cars, c, s, o, ad, prefetch))
             }),
-            _ => {
-                for (((car, c), s), o) in self
-                    .cars
-                    .iter()
-                    .zip(controllers.iter_mut())
-                    .zip(slots.iter_mut())
-                    .zip(out.chunks_exact_mut(ad))
-                {
-                    policy::act(car, c.as_mut(), s, o);
-                }
-            }
+            _ => act_serial(&self.cars, controllers, slots, out, ad, prefetch),
         }
         Ok(())
     }
 }
+
+/// [`policy::act`] of each car's controller in turn (with `prefetch`, the controller
+/// [`ACT_AHEAD`] places on and its car prefetched).
+fn act_serial(
+    cars: &[EnvCar],
+    controllers: &mut [Box<dyn crate::control::Controller>],
+    slots: &mut [policy::Slot],
+    out: &mut [f32],
+    ad: usize,
+    prefetch: bool,
+) {
+    for (k, ((car, s), o)) in cars.iter().zip(slots.iter_mut()).zip(out.chunks_exact_mut(ad)).enumerate() {
+        if let (true, Some(next), Some(c)) =
+            (prefetch, cars.get(k + ACT_AHEAD), controllers.get(k + ACT_AHEAD))
+        {
+            c.prefetch();
+            crate::cache::prefetch_slice(std::slice::from_ref(next));
+        }
+        policy::act(car, controllers[k].as_mut(), s, o);
+    }
+}
+
+/// How many cars ahead of the one it asks [`Batch::reference_actions`] prefetches.
+const ACT_AHEAD: usize = 2;
