@@ -47,7 +47,9 @@ done
 # discount 0.95 (a 0.2 s horizon, longer than the 0.144 s wheelbase delay), target
 # entropy -4 (~25 N of exploration at 0.25 action scale), 64-64 critics; 150 k steps, a twentieth of PPO's.
 SL=(--params gamma:0.95 target_entropy:-4.0 "policy_kwargs:dict(log_std_init=-3, net_arch=dict(pi=[], qf=[64, 64]))")
-run sac-force-road-linear-healthy 0 --algo sac --action-mode force --road-history 32 --timesteps 150000 "${SL[@]}" & wait
+SR=(--algo sac --action-mode force --road-history 32 --timesteps 150000)
+run sac-force-road-linear-healthy 0 "${SR[@]}" "${SL[@]}" & run sac-force-road-linear-healthy 1 "${SR[@]}" "${SL[@]}" & wait
+run sac-force-road-linear-healthy 2 "${SR[@]}" "${SL[@]}" & wait
 RL=(--algo ppo --action-mode force --faults curriculum --observe sensors --no-observe-fault --residual-on lqg)
 for seed in 1 2; do  # extra training seeds of the two best memory agents (docs/results.md)
   run ppo-force-road-healthy "$seed" --algo ppo --action-mode force "${RD[@]}" &

@@ -264,9 +264,14 @@ def _pareto(
     labels: list[str],
     path: Path,
 ) -> Path:
-    fig = plt.figure(figsize=(10.5, 6.2))
-    ax = fig.add_axes((0.08, 0.09, 0.6, 0.8))
-    ax_leg = fig.add_axes((0.71, 0.09, 0.28, 0.8))
+    # The plot keeps its size (4.96 in tall, 0.68 in below the top); the figure grows downwards
+    # when the numbered legend (one 0.155 in row per policy and group title) needs more room.
+    rows = len(labels) + len({styles[lab]["group"] for lab in labels})
+    top, plot_h, bottom = 0.68, 4.96, 0.56
+    height = max(top + plot_h + bottom, top + 0.155 * rows + 0.2)
+    fig = plt.figure(figsize=(10.5, height))
+    ax = fig.add_axes((0.08, 1 - (top + plot_h) / height, 0.6, plot_h / height))
+    ax_leg = fig.add_axes((0.71, 0.2 / height, 0.28, 1 - (top + 0.2) / height))
     xy, nums, at = [], [], {}
     bars: list[tuple[tuple[float, float], tuple[float, float]]] = []
     for lab in labels:

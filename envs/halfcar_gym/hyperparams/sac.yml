@@ -8,6 +8,9 @@
 # noise, more than the useful forces (the optimum's RMS 159 N); at 0.25 warm-up costs 2.5 × and
 # the target entropy's noise is ~70 N. gradient_steps 32 per 8 steps of 8 cars: one gradient step
 # per two transitions (one per 8 was measured too few: docs/results.md).
+# What makes SAC learn the optimum's form is a linear actor on the road history (--road-history 32
+# --params gamma:0.95 target_entropy:-4.0 "policy_kwargs:dict(log_std_init=-3, net_arch=dict(pi=[],
+# qf=[64, 64]))"): 1.06 x lqr in 150 k steps; the shipped sac-force-road-linear-healthy, docs/results.md.
 halfcar_gym/HalfCarBench-v0:
   n_timesteps: !!float 3e5
   policy: 'MlpPolicy'
