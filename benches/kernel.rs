@@ -11,6 +11,7 @@
 //! - `scalar/car_major`: car by car, each car's 10 steps in a row (the order an env steps a car);
 //! - `scalar/step_major`: substep by substep over all cars (consecutive RK4 chains independent);
 //! - `lanes4`: groups of 4 cars in lock-step through [`plant::rk4_step_lanes`] (the env's order);
+//! - `lanes4_avx2`: the same compiled for AVX2 (where the CPU has it, as the env's group step);
 //! - `*_predrawn`: the same with the normals read from a block drawn outside the timed loop;
 //! - `normal_draws`: the normals alone, one `Pcg64` per car (`StandardNormal`, as the road draws).
 #[macro_use]
@@ -138,6 +139,19 @@ impl Fleet {
 
     /// One control period in lock-step groups of [`L`] cars.
     fn period_lanes(&mut self, drawn: bool) {
+        self.period_lanes_body(drawn)
+    }
+
+    /// [`Fleet::period_lanes`] compiled for AVX2, as the env's group step runs where the CPU
+    /// has it (call only after `is_x86_feature_detected!("avx2")`).
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    fn period_lanes_avx2(&mut self, drawn: bool) {
+        self.period_lanes_body(drawn)
+    }
+
+    #[inline(always)]
+    fn period_lanes_body(&mut self, drawn: bool) {
         let k0 = self.step;
         for g in 0..self.x.len() / L {
             let mut x: [State; L] = std::array::from_fn(|l| self.x[g * L + l]);
@@ -184,6 +198,14 @@ fn kernel<M: Measurement>(c: &mut Criterion<M>) {
             g.bench_function(BenchmarkId::new(format!("lanes4{name}"), n), |b| {
                 b.iter(|| f.period_lanes(drawn))
             });
+            #[cfg(target_arch = "x86_64")]
+            if std::arch::is_x86_feature_detected!("avx2") {
+                let mut f = Fleet::new(n);
+                g.bench_function(BenchmarkId::new(format!("lanes4_avx2{name}"), n), |b| {
+                    // SAFETY: the CPU has AVX2 (checked just above).
+                    b.iter(|| unsafe { f.period_lanes_avx2(drawn) })
+                });
+            }
             black_box(&f.x);
         }
         let mut f = Fleet::new(n);
