@@ -59,19 +59,22 @@ def env_overrides(schedule: str) -> dict[str, Any]:
     }
 
 
-class _ActionTable:
-    """Car ``i`` of every batch gets row ``i`` of ``table`` each step (lock-step batches of
-    equal size are concatenated by :func:`halfcar_gym.evaluate.run_env`)."""
+class _SequenceTable:
+    """Car ``c`` of a batch plays row ``c`` of ``sequences`` ``(cars, blocks, A)``: block
+    ``t // block_steps`` at its step ``t`` (the step count rides in the predict ``state``), the
+    last block held after the end; one block is a constant action per car."""
 
-    def __init__(self, table: np.ndarray, schedule: str):
-        self.table = np.asarray(table, dtype=np.float32)
+    def __init__(self, sequences: np.ndarray, block_steps: int, schedule: str):
+        self.sequences = np.clip(np.asarray(sequences, dtype=np.float32), -1.0, 1.0)
+        self.block_steps = int(block_steps)
         self.env_kwargs = env_overrides(schedule)
 
     def predict(
         self, observation: np.ndarray, state: Any = None, episode_start: Any = None, deterministic=True
     ):
-        reps = len(observation) // len(self.table)
-        return np.tile(self.table, (reps, 1)), state
+        t = 0 if state is None else int(state)
+        block = min(t // self.block_steps, self.sequences.shape[1] - 1)
+        return self.sequences[:, block, :], t + 1
 
 
 #: A suite by name, or ``(name, scenarios)`` (e.g. the benchmark's quick subset).
@@ -120,7 +123,7 @@ def _costs(
 ) -> np.ndarray:
     """:func:`candidate_costs` of constant actions ``candidates`` (C, A)."""
     return candidate_costs(
-        lambda per: _ActionTable(np.repeat(candidates, per, axis=0), schedule),
+        lambda per: _SequenceTable(np.repeat(candidates, per, axis=0)[:, None, :], 1, schedule),
         len(candidates),
         jobs,
         period,

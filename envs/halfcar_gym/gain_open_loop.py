@@ -17,7 +17,6 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass, field, replace
-from typing import Any
 
 import numpy as np
 
@@ -25,23 +24,6 @@ from . import _registration
 from . import evaluate as ev
 from . import gain_constants as gc
 from .scenarios import Scenario
-
-
-class _SequenceTable:
-    """Car ``c`` of every batch plays row ``c`` of ``sequences`` ``(cars, blocks, A)``, block
-    ``t // block_steps`` at its step ``t`` (the step count rides in the predict ``state``)."""
-
-    def __init__(self, sequences: np.ndarray, block_steps: int, schedule: str):
-        self.sequences = np.clip(np.asarray(sequences, dtype=np.float32), -1.0, 1.0)
-        self.block_steps = int(block_steps)
-        self.env_kwargs = gc.env_overrides(schedule)
-
-    def predict(
-        self, observation: np.ndarray, state: Any = None, episode_start: Any = None, deterministic=True
-    ):
-        t = 0 if state is None else int(state)
-        block = min(t // self.block_steps, self.sequences.shape[1] - 1)
-        return self.sequences[:, block, :], t + 1
 
 
 @dataclass
@@ -105,36 +87,34 @@ def open_loop_bound(
     steps = round(duration / period)
     blocks = -(-steps // block_steps)
     dim = blocks * a_dim
-    runs = [(replace(sc, duration=float(duration)), int(s)) for sc in scenarios for s in seeds]
+    # Scenario-major: run i·S + j is scenario i on seed j.
+    timed = [replace(sc, duration=float(duration)) for sc in scenarios]
+    seeds = [int(s) for s in seeds]
+    runs = [(sc, s) for sc in timed for s in seeds]
     if not runs:
         raise ValueError("expected at least one scenario and one seed")
-    names = list(dict.fromkeys(sc.name for sc, _ in runs))
-    if len(names) != len(scenarios):
+    # The runs' scenario names say which run is which.
+    if len({sc.name for sc in scenarios}) != len(scenarios):
         raise ValueError(f"scenarios {[sc.name for sc in scenarios]}: expected distinct names")
-    passive = np.array([gc.passive_costs([("", sc, [s])], period)[0, 0] for sc, s in runs], dtype=np.float64)
+    n = len(seeds)
+    passive = gc.passive_costs([("", sc, seeds) for sc in timed], period).ravel()
 
     def costs(per_run: list[np.ndarray]) -> list[np.ndarray]:
         """Cost of each candidate sequence ``(C, blocks, A)`` of each run, all in one lock step:
         one batch per scenario, its runs' candidates side by side."""
-        order = sorted(range(len(runs)), key=lambda k: names.index(runs[k][0].name))
-        jobs = []
-        for name in names:
-            ks = [k for k in order if runs[k][0].name == name]
-            jobs.append((runs[ks[0]][0], [runs[k][1] for k in ks for _ in range(len(per_run[k]))]))
-        table = _SequenceTable(np.concatenate([per_run[k] for k in order]), block_steps, schedule)
+        jobs = [
+            (sc, [seeds[j] for j in range(n) for _ in range(len(per_run[i * n + j]))])
+            for i, sc in enumerate(timed)
+        ]
         out = ev.run_env(
-            table,
+            gc._SequenceTable(np.concatenate(per_run), block_steps, schedule),
             jobs,
             control_period=period,
             env_overrides=gc.env_overrides(schedule),
             env_id=_registration.BENCHMARK_GAIN_ENV_ID,
         )
         flat = np.array([r["cost"] for job in out for r in job])
-        split = np.split(flat, np.cumsum([len(per_run[k]) for k in order])[:-1])
-        result: list[np.ndarray] = [np.empty(0)] * len(runs)
-        for k, c in zip(order, split, strict=True):
-            result[k] = c
-        return result
+        return np.split(flat, np.cumsum([len(c) for c in per_run])[:-1])
 
     def sequences(xs: np.ndarray) -> np.ndarray:
         return np.clip(start[None, None, :] + np.asarray(xs).reshape(len(xs), blocks, a_dim), -1.0, 1.0)

@@ -9,7 +9,8 @@ import pytest
 from halfcar_gym import evaluate as ev
 from halfcar_gym import gain_constants as gc
 from halfcar_gym import scenarios
-from halfcar_gym.gain_open_loop import _SequenceTable, open_loop_bound
+from halfcar_gym.gain_constants import _SequenceTable
+from halfcar_gym.gain_open_loop import open_loop_bound
 from halfcar_gym.policies import ConstantGainPolicy
 
 ENV_ID = "halfcar_gym/HalfCarGainBench-v0"
