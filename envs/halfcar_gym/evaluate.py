@@ -336,18 +336,10 @@ def env_settings(
 
 def _reset(env: Any, seeds: Sequence[int]) -> Any:
     """Reset the vector env so that car i starts on ``seeds[i]``."""
-    n = len(seeds)
     seeds = [int(s) for s in seeds]
-    if seeds == list(range(seeds[0], seeds[0] + n)):
+    if seeds == list(range(seeds[0], seeds[0] + len(seeds))):
         return env.reset(seed=seeds[0])[0]
-    if any(s < i for i, s in enumerate(seeds)):  # car i must get seed seeds[i] = (reset seed) + i
-        raise ValueError(f"seeds = {seeds}: non-consecutive seeds need seeds[i] >= i")
-    obs = None
-    for i, s in enumerate(seeds):
-        mask = np.zeros(n, dtype=bool)
-        mask[i] = True
-        obs, _ = env.reset(seed=s - i, options={"reset_mask": mask})
-    return obs
+    return env.reset(seed=seeds)[0]
 
 
 class _Batch:

@@ -162,16 +162,8 @@ class HalfCarSB3VecEnv(VecEnv):
             obs, info = self.venv.reset(options=options)
         elif all(s is not None for s in seeds) and all(s == seeds[0] + i for i, s in enumerate(seeds)):
             obs, info = self.venv.reset(seed=int(seeds[0]), options=options)
-        else:
-            # Arbitrary per-car seeds: one masked reset per seeded car.
-            obs, info = self.venv.reset(options=options)
-            for i, s in enumerate(seeds):
-                if s is not None:
-                    mask = np.zeros(n, dtype=bool)
-                    mask[i] = True
-                    self._engine.core.reset(int(s) - i, mask)
-            obs, raw = self._engine.core.reset(None, np.zeros(n, dtype=bool))
-            info = self._engine.info_dict(raw)
+        else:  # arbitrary per-car seeds (None: that car's own next seed)
+            obs, info = self.venv.reset(seed=list(seeds), options=options)
         shared = _StepInfo(info, None, {})
         self.reset_infos = [InfoRow(shared, i) for i in range(n)]
         self._reset_seeds()

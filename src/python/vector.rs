@@ -20,7 +20,7 @@ use crate::control::{ControllerConfig, ControllerKind};
 use crate::error::Error;
 use crate::memory::try_filled;
 use crate::metrics::INDICATORS;
-use crate::rl::batch::{Batch, BatchSnapshot, StepBuffers};
+use crate::rl::batch::{Batch, BatchSnapshot, ResetSeeds, StepBuffers};
 use crate::rl::env::{self, ActionMode, EnvConfig, RewardWeights, INFO_DIM};
 use crate::rl::policy::{PolicySnapshot, ReferencePolicy};
 use crate::snapshot::{self, config_differences, config_fingerprint};
@@ -485,18 +485,38 @@ impl VecCore {
         self.batch.set_randomisation(randomisation.map(|r| r.cfg.clone())).map_err(to_py)
     }
 
-    /// Reset the cars where `mask` (bool array of N) is true, all when None; car i with
-    /// `seed + i` when a seed is given. Returns `(obs, info)` of every car.
+    /// Reset the cars where `mask` (bool array of N) is true, all when None. `seed`: None (each
+    /// car its own next seed), an int s (car i with s + i) or a list of N seeds (car i with
+    /// `seed[i]`, its own next seed where that is None). Returns `(obs, info)` of every car.
     #[pyo3(signature = (seed=None, mask=None))]
     fn reset<'py>(
         &mut self,
         py: Python<'py>,
-        seed: Option<u64>,
+        seed: Option<&Bound<'py, PyAny>>,
         mask: Option<PyReadonlyArray1<'py, bool>>,
     ) -> PyResult<ResetReturn<'py>> {
         self.alive()?;
+        let n = self.n();
+        let bad_seed = || {
+            PyValueError::new_err(format!(
+                "seed must be None, an integer in [0, 2**64) or a list of {n} such integers (None for a \
+                 car's own next seed)"
+            ))
+        };
+        let (base, per_car): (Option<u64>, Option<Vec<Option<u64>>>) = match seed {
+            None => (None, None),
+            Some(s) => match s.extract::<u64>() {
+                Ok(base) => (Some(base), None),
+                Err(_) => (None, Some(s.extract().map_err(|_| bad_seed())?)),
+            },
+        };
+        let seeds = match &per_car {
+            Some(list) if list.len() != n => return Err(bad_seed()),
+            Some(list) => ResetSeeds::PerCar(list),
+            None => base.into(),
+        };
         let mask: Option<Vec<bool>> = mask.map(|m| m.as_array().to_vec());
-        self.batch.reset(seed, mask.as_deref(), &mut self.obs, &mut self.info).map_err(to_py)?;
+        self.batch.reset(seeds, mask.as_deref(), &mut self.obs, &mut self.info).map_err(to_py)?;
         Ok((self.obs_array(py)?, self.info_array(py)?))
     }
 

@@ -40,6 +40,34 @@ pub const LANES: usize = 4;
 /// where the hints only cost).
 pub const PREFETCH_MIN_CARS: usize = 128;
 
+/// How [`Batch::reset`] seeds the cars it resets.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum ResetSeeds<'a> {
+    /// Every car draws its own next seed.
+    Own,
+    /// Car `i` gets `base + i` (Gymnasium's `reset(seed=base)` of a vector env).
+    Consecutive(u64),
+    /// Car `i` gets `seeds[i]`, or its own next seed where that is `None` (one entry per car).
+    PerCar(&'a [Option<u64>]),
+}
+
+impl ResetSeeds<'_> {
+    /// The seed car `i` resets with (`None`: its own next one).
+    pub fn of_car(&self, i: usize) -> Option<u64> {
+        match *self {
+            ResetSeeds::Own => None,
+            ResetSeeds::Consecutive(base) => Some(base.wrapping_add(i as u64)),
+            ResetSeeds::PerCar(seeds) => seeds[i],
+        }
+    }
+}
+
+impl From<Option<u64>> for ResetSeeds<'_> {
+    fn from(seed: Option<u64>) -> Self {
+        seed.map_or(ResetSeeds::Own, ResetSeeds::Consecutive)
+    }
+}
+
 /// Output rows of one step, `N` cars: `obs` N×D, `reward`, `terminated`, `truncated` N, `info`
 /// N×[`INFO_DIM`].
 #[derive(Debug)]
@@ -432,25 +460,29 @@ impl Batch {
         check_len("info buffer", out.info.len(), n * INFO_DIM)
     }
 
-    /// Reset the cars where `mask` is true (all when `None`): car `i` with `seed + i` when a seed
-    /// is given, else with its own next seed. Writes every car's observation and info.
-    pub fn reset(
+    /// Reset the cars where `mask` is true (all when `None`), seeded as `seeds` says. Writes
+    /// every car's observation and info; a wrong mask or seed length changes nothing.
+    pub fn reset<'s>(
         &mut self,
-        seed: Option<u64>,
+        seeds: impl Into<ResetSeeds<'s>>,
         mask: Option<&[bool]>,
         obs: &mut [f32],
         info: &mut [f64],
     ) -> Result<()> {
+        let seeds = seeds.into();
         let n = self.cars.len();
         if let Some(m) = mask {
             check_len("reset_mask", m.len(), n)?;
+        }
+        if let ResetSeeds::PerCar(s) = seeds {
+            check_len("seed list", s.len(), n)?;
         }
         check_len("obs buffer", obs.len(), n * self.obs_dim)?;
         check_len("info buffer", info.len(), n * INFO_DIM)?;
         let d = self.obs_dim;
         for (i, car) in self.cars.iter_mut().enumerate() {
             if mask.is_none_or(|m| m[i]) {
-                car.reset(seed.map(|s| s.wrapping_add(i as u64)));
+                car.reset(seeds.of_car(i));
             }
             car.observe(&mut obs[i * d..(i + 1) * d]);
             car.info(&mut info[i * INFO_DIM..(i + 1) * INFO_DIM]);

@@ -335,8 +335,7 @@ class Engine:
         if unknown:
             raise ValueError(f"unknown reset option(s) {unknown}: expected some of road, fault, reset_mask")
         n = self.num_envs
-        if seed is not None:
-            seed = _int("seed", seed, 0, _SEED_LIMIT - n)
+        seed = self._check_seed(seed)
         mask = options.get("reset_mask")
         if mask is not None:
             mask = np.asarray(mask)
@@ -370,21 +369,41 @@ class Engine:
         options.pop("faults", None)  # its value is options["fault"] now
         return seed, options
 
+    def _check_seed(self, seed: Any) -> int | list[int | None] | None:
+        """A reset's seed: None, an int s (car i on s + i) or one seed per car (None: the car's
+        own next seed), as Gymnasium's vector envs take it."""
+        n = self.num_envs
+        if seed is None or isinstance(seed, numbers.Integral):
+            return None if seed is None else _int("seed", seed, 0, _SEED_LIMIT - n)
+        if isinstance(seed, (str, bytes)) or not hasattr(seed, "__len__"):
+            raise ValueError(f"seed = {seed!r}: expected None, an integer >= 0 or a list of {n} seeds")
+        seeds = list(seed)
+        if len(seeds) != n:
+            raise ValueError(f"seed is a list of {len(seeds)}: expected one seed (or None) per car, {n}")
+        return [None if s is None else _int(f"seed[{i}]", s, 0, _SEED_LIMIT - 1) for i, s in enumerate(seeds)]
+
     def reset(
-        self, seed: int | None, options: Mapping[str, Any] | None, np_random: np.random.Generator
+        self,
+        seed: int | Sequence[int | None] | None,
+        options: Mapping[str, Any] | None,
+        np_random: np.random.Generator,
     ) -> tuple[np.ndarray, np.ndarray]:
         seed, options = self.check_reset(seed, options)
         n = self.num_envs
-        if seed is None and not self.seeded:
-            seed = int(np_random.integers(0, 2**62))
+        seeds = seed if isinstance(seed, list) else [None if seed is None else seed + i for i in range(n)]
+        if not self.seeded and None in seeds:
+            # A car that was never seeded and gets no seed: seed it from the env's generator.
+            base = int(np_random.integers(0, 2**62))
+            seeds = [base + i if s is None else s for i, s in enumerate(seeds)]
         mask = options.get("reset_mask")
         selected = range(n) if mask is None else np.flatnonzero(mask).tolist()
-        if seed is not None:
+        if any(s is not None for s in seeds):
             self.seeded = True
             if self.car_rngs is None:
-                self.car_rngs = [np.random.default_rng(seed + i) for i in range(n)]
+                self.car_rngs = [np.random.default_rng(s) for s in seeds]
             for i in selected:
-                self.car_rngs[i] = np.random.default_rng(seed + i)
+                if seeds[i] is not None:
+                    self.car_rngs[i] = np.random.default_rng(seeds[i])
         for key, setter in (("road", self.core.set_road), ("fault", self.core.set_fault)):
             per_car = options.get(key)
             if per_car is None:
@@ -396,7 +415,7 @@ class Engine:
                 self._resample_one("road", i)
             if self.fault_sampler is not None and options.get("fault") is None:
                 self._resample_one("fault", i)
-        obs, info = self.core.reset(seed, mask)
+        obs, info = self.core.reset(seed if isinstance(seed, int) else seeds, mask)
         self.last_info = info
         return obs, info
 

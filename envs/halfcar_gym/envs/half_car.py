@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import dataclasses
+import numbers
 import sys
 from collections.abc import Mapping
 from typing import Any
@@ -189,6 +190,8 @@ class HalfCarEnv(Snapshots, SamplerControls, gym.Env[np.ndarray, np.ndarray]):
         self, *, seed: int | None = None, options: dict[str, Any] | None = None
     ) -> tuple[np.ndarray, dict[str, Any]]:
         _check_open(self, "reset")
+        if seed is not None and not isinstance(seed, numbers.Integral):
+            raise ValueError(f"seed = {seed!r}: expected None or an integer >= 0")
         # Seed and options are checked whole before anything (np_random included) changes.
         self._engine.check_reset(seed, options)
         super().reset(seed=seed)

@@ -5,6 +5,7 @@ same-step or no autoreset."""
 from __future__ import annotations
 
 import os
+from collections.abc import Sequence
 from typing import Any
 
 import numpy as np
@@ -104,12 +105,15 @@ class HalfCarVectorEnv(Snapshots, SamplerControls, VectorEnv):
         return self._engine.core.threads
 
     def reset(
-        self, *, seed: int | None = None, options: dict[str, Any] | None = None
+        self, *, seed: int | Sequence[int | None] | None = None, options: dict[str, Any] | None = None
     ) -> tuple[np.ndarray, dict[str, Any]]:
+        """Gymnasium's vector reset. ``seed``: None, an int s (car i on s + i, as
+        ``HalfCarEnv().reset(seed=s + i)``) or a list of one seed per car (None: that car's own
+        next seed); ``options["reset_mask"]`` resets only the cars where it is True."""
         _check_open(self, "reset")
         # Seed and options checked whole before anything (np_random included) changes.
-        self._engine.check_reset(seed, options)
-        super().reset(seed=seed)
+        checked, _ = self._engine.check_reset(seed, options)
+        super().reset(seed=checked if isinstance(checked, int) else None)
         mask = (options or {}).get("reset_mask")
         obs, info = self._engine.reset(seed, options, self.np_random)
         self._has_reset = True
