@@ -276,3 +276,44 @@ fn lqr_controllers_share_designs_of_equal_cars() {
     assert_eq!(b.command(&same), ub);
     assert_ne!(ua, uo);
 }
+
+/// `fosmc_lqr_damper`: each corner's force is the law's at damper weight 0 minus the weight
+/// times the passive damper's force, the weight chosen in [0, 1] to come closest to `lqr`'s
+/// force; where the best weight lies inside (0, 1) the force is `lqr`'s exactly.
+#[test]
+fn damper_tracker_commands_the_nearest_force_to_lqr() {
+    use halfcar::control::sliding::SlidingModeLaw;
+    let period = 1e-2;
+    let config = ControllerConfig::defaults(ControllerKind::FosmcLqrDamper);
+    let mut tracker = config.build(period).unwrap();
+    let mut lqr = Lqr::new(LqrKnows::Delay, config.lqr, period).unwrap();
+    let mut law = SlidingModeLaw::new(config.sliding, period).unwrap();
+    let road = RoadSpec::iso8608("D", 60.0 / 3.6).unwrap();
+    let mut c = Car::new(Params::default(), &road, Fault::default(), 1e-3, 4).unwrap();
+    let (mut inside, mut edges) = (0, 0);
+    for _ in 0..400 {
+        let u = tracker.command(&c);
+        let target = lqr.command(&c);
+        let free = law.demand_with(&c, config.sliding.gain, [0.0; 2]);
+        let d = SlidingModeLaw::damper_forces(&c);
+        let w = tracker.damper_weights().unwrap();
+        for i in 0..2 {
+            assert!((0.0..=1.0).contains(&w[i]), "{w:?}");
+            assert_relative_eq!(u[i], free[i] - w[i] * d[i], max_relative = 1e-12, epsilon = 1e-9);
+            if w[i] > 0.0 && w[i] < 1.0 {
+                assert_relative_eq!(u[i], target[i], max_relative = 1e-9, epsilon = 1e-9);
+                inside += 1;
+            } else {
+                // At an edge the other edge is no nearer to lqr's force.
+                let other = free[i] - (1.0 - w[i]) * d[i];
+                assert!((u[i] - target[i]).abs() <= (other - target[i]).abs() + 1e-9);
+                edges += 1;
+            }
+        }
+        for _ in 0..10 {
+            c.step(u);
+        }
+    }
+    assert!(inside > 50 && edges > 50, "inside {inside}, at an edge {edges}");
+    assert_eq!(tracker.gains(), config.sliding.gain);
+}

@@ -644,7 +644,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         default=None,
         help="comma-separated non-agent policies (default all: passive, skyhook, lqr, lqr_preview, "
         "lqr_fault_aware, lqr_independent_road, lqg, smc, fosmc, rbf_fosmc, rbf_fosmc_ftc, gasmc, psftc, "
-        "rbf_gain, const_gain, const_gain_damper)",
+        "rbf_gain, fosmc_lqr_damper, const_gain, const_gain_damper)",
     )
     b.add_argument("--no-figures", action="store_true", help="tables and CSV only")
     b.add_argument("--no-progress", action="store_true", help="no progress bar")

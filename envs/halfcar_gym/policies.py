@@ -72,11 +72,13 @@ class ReferencePolicy:
 
     Args:
         env: a halfcar_gym environment (single, native vector, SB3 adapter, or a wrapper).
-        name: ``passive``, ``smc``, ``fosmc``, ``rbf_fosmc`` or ``rbf_fosmc_ftc`` in force mode;
-            ``smc`` (only if the env law has ``alpha = 0``), ``fosmc`` or ``rbf_fosmc`` in gain mode.
+        name: any of ``halfcar_gym.CONTROLLER_NAMES`` in force mode; ``smc`` (only if the env
+            law has ``alpha = 0``), ``fosmc``, ``rbf_fosmc`` or, with
+            ``gain_schedule="gains_damper"``, ``fosmc_lqr_damper`` (the damper weights track
+            ``lqr``'s force; privileged) in gain mode.
         params: overrides of ``halfcar_gym.controller_defaults(name)``. In gain mode the sliding
             law is the env's (``gain_law_params``), so only ``gain_*``, ``rbf_*``, ``k_min``,
-            ``k_max`` and ``ftc_*`` keys are accepted.
+            ``k_max``, ``ftc_*`` and ``lqr_*`` keys are accepted.
 
     Raises ValueError naming the bad name or key.
     """

@@ -5,7 +5,7 @@ use super::ftc::{EffectivenessEstimator, FtcParams, FtcSnapshot};
 use super::lqg::LqgSnapshot;
 use super::lqr::{Lqr, LqrIndependentRoad, LqrKnows, LqrParams};
 use super::rbf::{RbfGain, RbfParams, RbfSnapshot};
-use super::sliding::{LawSnapshot, SlidingModeLaw, SlidingParams};
+use super::sliding::{ForceSplit, LawSnapshot, SlidingModeLaw, SlidingParams};
 use crate::error::{Error, Result};
 use crate::model::car::Car;
 use crate::model::road::RoadSnapshot;
@@ -35,6 +35,12 @@ pub trait Controller: Send + Sync {
     /// Switching gains `[K_heave, K_pitch]` used by the last command.
     fn gains(&self) -> [f64; 2] {
         [0.0; 2]
+    }
+
+    /// The equivalent control's damper weights `[front, rear]` (in `[0, 1]`) of the last
+    /// command, for a controller that schedules them; `None` (the law's own) for the others.
+    fn damper_weights(&self) -> Option<[f64; 2]> {
+        None
     }
 
     /// Hint the cache to load the memory the next [`Controller::command`] reads (a batch does
@@ -79,6 +85,16 @@ pub enum ControllerSnapshot<'a> {
     Lqr(Option<RoadSnapshot<'a>>),
     /// `lqg`: the Kalman filter's estimate and the last command.
     Lqg(LqgSnapshot),
+    /// `fosmc_lqr_damper`: the sliding law's memory, the last damper weights and the optimum's
+    /// look-ahead road.
+    DamperTracksLqr {
+        /// The sliding law's memory.
+        law: LawSnapshot<'a>,
+        /// Damper weights of the last command.
+        weights: [f64; 2],
+        /// The `lqr` it tracks.
+        lqr: Option<RoadSnapshot<'a>>,
+    },
 }
 
 impl ControllerSnapshot<'_> {
@@ -90,6 +106,7 @@ impl ControllerSnapshot<'_> {
             ControllerSnapshot::Rbf { .. } => "rbf_fosmc/rbf_fosmc_ftc",
             ControllerSnapshot::Lqr(_) => "lqr",
             ControllerSnapshot::Lqg(_) => "lqg",
+            ControllerSnapshot::DamperTracksLqr { .. } => "fosmc_lqr_damper",
         };
         crate::snapshot::corrupt(format!("the state of {kind} for a controller of another kind"))
     }
@@ -119,10 +136,14 @@ pub enum ControllerKind {
     LqrIndependentRoad,
     /// A Kalman filter on the sensor observation feeding the optimum's gain (not privileged).
     Lqg,
+    /// FOSMC with fixed switching gains whose equivalent control's damper weight per corner
+    /// tracks the optimum `lqr`'s force (privileged: `lqr`'s information); the clipped-optimal
+    /// schedule of gain mode's damper weights.
+    FosmcLqrDamper,
 }
 
 /// Names, in the order of [`ControllerKind`].
-pub const CONTROLLER_NAMES: [&str; 10] = [
+pub const CONTROLLER_NAMES: [&str; 11] = [
     "passive",
     "smc",
     "fosmc",
@@ -133,10 +154,11 @@ pub const CONTROLLER_NAMES: [&str; 10] = [
     "lqr_fault_aware",
     "lqr_independent_road",
     "lqg",
+    "fosmc_lqr_damper",
 ];
 
 /// Every kind, in the order of [`CONTROLLER_NAMES`].
-pub const CONTROLLER_KINDS: [ControllerKind; 10] = [
+pub const CONTROLLER_KINDS: [ControllerKind; 11] = [
     ControllerKind::Passive,
     ControllerKind::Smc,
     ControllerKind::Fosmc,
@@ -147,6 +169,7 @@ pub const CONTROLLER_KINDS: [ControllerKind; 10] = [
     ControllerKind::LqrFaultAware,
     ControllerKind::LqrIndependentRoad,
     ControllerKind::Lqg,
+    ControllerKind::FosmcLqrDamper,
 ];
 
 /// Preview of `lqr_preview` by default, s.
@@ -182,10 +205,19 @@ impl ControllerKind {
         )
     }
 
+    /// Whether the controller runs an LQR of the family designed on the env's reward (the
+    /// yardsticks, and the damper scheduler that tracks `lqr`).
+    pub fn uses_lqr(self) -> bool {
+        self.is_lqr() || self == ControllerKind::FosmcLqrDamper
+    }
+
     /// Whether the surface is fractional by default.
     fn default_alpha(self) -> f64 {
         match self {
-            ControllerKind::Fosmc | ControllerKind::RbfFosmc | ControllerKind::RbfFosmcFtc => 0.3,
+            ControllerKind::Fosmc
+            | ControllerKind::RbfFosmc
+            | ControllerKind::RbfFosmcFtc
+            | ControllerKind::FosmcLqrDamper => 0.3,
             _ => 0.0,
         }
     }
@@ -234,6 +266,13 @@ impl ControllerConfig {
         if self.kind == ControllerKind::Smc && self.sliding.alpha != 0.0 {
             return Err(Error::range("alpha", self.sliding.alpha, "0 for smc (use fosmc for α > 0)"));
         }
+        if self.kind == ControllerKind::FosmcLqrDamper && self.sliding.split != ForceSplit::Decoupled {
+            return Err(Error::invalid(
+                "split",
+                "heave_only",
+                "decoupled for fosmc_lqr_damper (its damper weights act per corner)",
+            ));
+        }
         Ok(())
     }
 
@@ -250,6 +289,11 @@ impl ControllerConfig {
             ControllerKind::LqrIndependentRoad => Box::new(LqrIndependentRoad::new(self.lqr, dt)?),
             ControllerKind::Lqg => Box::new(super::lqg::Lqg::new(self.lqr, dt)?),
             ControllerKind::Smc | ControllerKind::Fosmc => Box::new(FixedGain { law: law()? }),
+            ControllerKind::FosmcLqrDamper => Box::new(DamperTracksLqr {
+                law: law()?,
+                lqr: Lqr::new(LqrKnows::Delay, self.lqr, dt)?,
+                weights: [self.sliding.damper_cancel; 2],
+            }),
             ControllerKind::RbfFosmc | ControllerKind::RbfFosmcFtc => Box::new(RbfScheduled {
                 law: law()?,
                 rbf: [rbf(0)?, rbf(1)?],
@@ -386,6 +430,75 @@ impl Controller for RbfScheduled {
         for (n, s) in self.rbf.iter_mut().zip(*rbf) {
             n.restore(s);
         }
+        self.law.restore(law)
+    }
+}
+
+/// FOSMC with the configured switching gains whose damper weight per corner is chosen every
+/// period so that the law's force comes as close as it can to the optimum `lqr`'s: the force is
+/// affine in the weight, `F(c) = F(0) − c · D` (D the passive damper's force), so the best `c`
+/// is `(F(0) − u_lqr) / D` clipped to `[0, 1]`, as a clipped-optimal semi-active damper tracks
+/// an active optimum. The weights do not enter the law's memory, so a gain-mode env driven by
+/// these weights and gains applies exactly these forces.
+struct DamperTracksLqr {
+    law: SlidingModeLaw,
+    lqr: Lqr,
+    weights: [f64; 2],
+}
+
+impl Controller for DamperTracksLqr {
+    fn reset(&mut self) {
+        self.law.reset();
+        self.lqr.reset();
+        self.weights = [self.law.params().damper_cancel; 2];
+    }
+
+    fn command(&mut self, car: &Car) -> [f64; 2] {
+        let gains = self.law.params().gain;
+        let free = self.law.demand_with(car, gains, [0.0; 2]);
+        let target = self.lqr.command(car);
+        let damper = SlidingModeLaw::damper_forces(car);
+        for i in 0..2 {
+            let c = (free[i] - target[i]) / damper[i];
+            // No damper force (at rest): the weight cannot move the force; keep the last one.
+            if c.is_finite() {
+                self.weights[i] = c.clamp(0.0, 1.0);
+            }
+        }
+        [free[0] - self.weights[0] * damper[0], free[1] - self.weights[1] * damper[1]]
+    }
+
+    fn prefetch(&self) {
+        (0..SlidingModeLaw::PREFETCH_PIECES).for_each(|k| self.law.prefetch(k));
+    }
+
+    fn sliding(&self) -> [f64; 4] {
+        self.law.last_sliding()
+    }
+
+    fn gains(&self) -> [f64; 2] {
+        self.law.params().gain
+    }
+
+    fn damper_weights(&self) -> Option<[f64; 2]> {
+        Some(self.weights)
+    }
+
+    fn snapshot(&self) -> ControllerSnapshot<'_> {
+        let lqr = match self.lqr.snapshot() {
+            ControllerSnapshot::Lqr(ahead) => ahead,
+            _ => None,
+        };
+        ControllerSnapshot::DamperTracksLqr { law: self.law.snapshot(), weights: self.weights, lqr }
+    }
+
+    fn restore(&mut self, s: ControllerSnapshot<'_>) -> Result<()> {
+        let ControllerSnapshot::DamperTracksLqr { law, weights, lqr } = s else { return Err(s.mismatch()) };
+        if !weights.iter().all(|w| (0.0..=1.0).contains(w)) {
+            return Err(crate::snapshot::corrupt("damper weights outside [0, 1]"));
+        }
+        self.lqr.restore(ControllerSnapshot::Lqr(lqr))?;
+        self.weights = weights;
         self.law.restore(law)
     }
 }

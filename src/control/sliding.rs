@@ -318,6 +318,16 @@ impl SlidingModeLaw {
         Ok(())
     }
 
+    /// The passive dampers' forces per corner (N, front and rear) at the car's last outputs:
+    /// what a damper weight `c` takes off the law's force, `F(c) = F(0) − c · damper_forces`
+    /// (the decoupled split; [`ForceSplit::HeaveOnly`] mixes the corners).
+    pub fn damper_forces(car: &Car) -> [f64; 2] {
+        let (p, out) = (car.params(), &car.last().outputs);
+        let springs = plant::passive_force(p, out.deflection, [0.0; 2]);
+        let full = plant::passive_force(p, out.deflection, out.deflection_rate);
+        [full[0] - springs[0], full[1] - springs[1]]
+    }
+
     /// `[S_heave, S_pitch, Ṡ_heave, Ṡ_pitch]` at the last call (Ṡ by finite difference).
     pub fn last_sliding(&self) -> [f64; 4] {
         self.sliding

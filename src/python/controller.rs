@@ -192,8 +192,8 @@ pub(crate) fn gain_mode_config_from(
 }
 
 /// The default `controller_params` of controller `name`, as a dict: the `lqr_*` keys for the
-/// LQR family (`lqr_preview_s` for `lqr_preview` only), the sliding-law, RBF and FTC keys (and
-/// `split`) for the others.
+/// LQR family (`lqr_preview_s` for `lqr_preview` only), the sliding-law keys and `lqr_*`
+/// weights for `fosmc_lqr_damper`, the sliding-law, RBF and FTC keys (and `split`) for the others.
 #[pyfunction]
 pub(crate) fn controller_defaults<'py>(py: Python<'py>, name: &str) -> PyResult<Bound<'py, PyDict>> {
     let mut config = config_from(name, None)?;
@@ -201,8 +201,12 @@ pub(crate) fn controller_defaults<'py>(py: Python<'py>, name: &str) -> PyResult<
     let lqr = config.kind.is_lqr();
     let preview = config.kind == ControllerKind::LqrPreview;
     let lqg = config.kind == ControllerKind::Lqg;
-    let shown =
-        |k: &str| is_lqr(k) == lqr && (preview || k != "lqr_preview_s") && (lqg || k != "lqg_sensor_noise");
+    // fosmc_lqr_damper: the sliding law's keys and the LQR's cost weights it tracks.
+    let both = config.kind == ControllerKind::FosmcLqrDamper;
+    let shown = |k: &str| {
+        let family = if both { !(is_rbf(k) || k.starts_with("ftc_")) } else { is_lqr(k) == lqr };
+        family && (preview || k != "lqr_preview_s") && (lqg || k != "lqg_sensor_noise")
+    };
     for key in KEYS.into_iter().filter(|k| shown(k)) {
         if let Some(v) = slot(&mut config, key) {
             out.set_item(key, *v)?;

@@ -457,7 +457,7 @@ impl EnvConfig {
     /// `config` as it runs in this env: an `lqr` takes the env's reward weights as its cost
     /// weights, so that it is designed on the env's own reward.
     pub fn on_env_reward(&self, mut config: ControllerConfig) -> ControllerConfig {
-        if config.kind.is_lqr() {
+        if config.kind.uses_lqr() {
             config.lqr = config.lqr.with_reward(&self.reward);
         }
         config

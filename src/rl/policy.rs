@@ -9,10 +9,11 @@
 //!   used for its command; the env's own sliding law then turns them into forces. The controller's
 //!   law must be the env's ([`crate::rl::env::EnvConfig::gain_law`]), so only `smc` (if the env law
 //!   has α = 0), `fosmc` (constant gains) and `rbf_fosmc` (the RBF gain scheduler) qualify.
-//!   With [`GainSchedule::GainsDamper`] the damper-weight actions hold the env law's own
-//!   `damper_cancel`, `2 c / damper_cancel_max − 1`: no controller of the family schedules it
-//!   (the paper's RBF update law adapts a reaching gain from `S·Ṡ`; the damper weight is no
-//!   reaching gain, so that law has nothing to say about it).
+//!   With [`GainSchedule::GainsDamper`] the damper-weight actions are `2 c / damper_cancel_max −
+//!   1`: `c` the env law's own `damper_cancel` for the paper's controllers (the RBF update law
+//!   adapts a reaching gain from `S·Ṡ`; the damper weight is no reaching gain, so that law has
+//!   nothing to say about it), the weights that track `lqr` for `fosmc_lqr_damper` (which only
+//!   such an env takes).
 //!
 //! A controller is reset whenever its car starts a new episode (explicit reset or autoreset,
 //! seen through [`EnvCar::episode`]). Asking twice in the same control period returns the same
@@ -77,8 +78,16 @@ impl ReferencePolicy {
                 return Err(Error::invalid(
                     "controller",
                     name,
-                    "smc, fosmc or rbf_fosmc in gain mode (the action is a pair of switching \
-                     gains; use action_mode=\"force\" for passive, rbf_fosmc_ftc and lqr)",
+                    "smc, fosmc, rbf_fosmc or fosmc_lqr_damper in gain mode (the action is a pair of \
+                     switching gains; use action_mode=\"force\" for passive, rbf_fosmc_ftc and lqr)",
+                ));
+            }
+            if config.kind == ControllerKind::FosmcLqrDamper && env.gain_schedule != GainSchedule::GainsDamper
+            {
+                return Err(Error::invalid(
+                    "controller",
+                    name,
+                    "a gain-mode env with gain_schedule=\"gains_damper\" (it schedules the damper weights)",
                 ));
             }
             let law = env.gain_law;
@@ -199,16 +208,17 @@ pub(crate) fn act(car: &EnvCar, ctrl: &mut dyn Controller, slot: &mut Slot, out:
         ActionMode::Gain => {
             let k = ctrl.gains();
             let damper = match cfg.gain_schedule {
-                GainSchedule::Gains => 0.0,
+                GainSchedule::Gains => [0.0; 2],
                 GainSchedule::GainsDamper => {
-                    to_action(2.0 * cfg.gain_law.damper_cancel / cfg.damper_cancel_max - 1.0)
+                    let c = ctrl.damper_weights().unwrap_or([cfg.gain_law.damper_cancel; 2]);
+                    c.map(|c| to_action(2.0 * c / cfg.damper_cancel_max - 1.0))
                 }
             };
             [
                 to_action(2.0 * k[0] / cfg.k_max[0] - 1.0),
                 to_action(2.0 * k[1] / cfg.k_max[1] - 1.0),
-                damper,
-                damper,
+                damper[0],
+                damper[1],
             ]
         }
     };

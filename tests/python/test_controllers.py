@@ -89,6 +89,7 @@ def test_defaults_and_names():
         "lqr_fault_aware",
         "lqr_independent_road",
         "lqg",
+        "fosmc_lqr_damper",
     ]
     d = hg.controller_defaults("fosmc")
     assert 0 < d["alpha"] < 1 and d["split"] == "decoupled"
@@ -108,6 +109,8 @@ def test_defaults_and_names():
         ("rbf_fosmc", {"rbf_momentum": 1.0}, "rbf_momentum"),
         ("rbf_fosmc_ftc", {"ftc_min_effectiveness": 0.0}, "ftc_min_effectiveness"),
         ("fosmc", {"damper_cancel": 2.0}, "damper_cancel"),
+        ("fosmc_lqr_damper", {"split": "heave_only"}, "split"),
+        ("fosmc_lqr_damper", {"lqr_weight_effort": -1.0}, "lqr_weight_effort"),
     ],
 )
 def test_bad_controller_params(name, params, field):

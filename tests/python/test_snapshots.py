@@ -54,6 +54,11 @@ VECTOR_SETTINGS = [
     pytest.param(
         {"action_mode": "gain", "road": RoadSampler()}, "rbf_fosmc", id="gain-rbf-python-road-sampler"
     ),
+    pytest.param(
+        {"action_mode": "gain", "gain_schedule": "gains_damper", "faults": hg.FaultSampler()},
+        "fosmc_lqr_damper",
+        id="gains-damper-lqr-tracker",
+    ),
 ]
 
 
@@ -76,7 +81,7 @@ def test_a_vector_copy_at_a_random_step_continues_bit_for_bit(kwargs, reference,
     else:
         state = env.unwrapped.get_state()
         other, other_policy = env, policy
-    noise = [rng.normal(0, 0.3, (5, 2)) for _ in range(STEPS_AFTER)]
+    noise = [rng.normal(0, 0.3, env.action_space.shape) for _ in range(STEPS_AFTER)]
 
     def run(e, p):
         out = []

@@ -19,7 +19,13 @@ PASSIVE = "passive"
 #: The optimum yardstick: the normaliser of the ``cost / lqr`` column.
 OPTIMUM = "lqr"
 #: Policies that know more than any sensor measures (the road, the true faults).
-PRIVILEGED: tuple[str, ...] = ("lqr", "lqr_preview", "lqr_fault_aware", "lqr_independent_road")
+PRIVILEGED: tuple[str, ...] = (
+    "lqr",
+    "lqr_preview",
+    "lqr_fault_aware",
+    "lqr_independent_road",
+    "fosmc_lqr_damper",
+)
 FORCE_POLICIES: tuple[str, ...] = (
     "passive",
     "skyhook",
@@ -35,7 +41,9 @@ FORCE_POLICIES: tuple[str, ...] = (
     "gasmc",
     "psftc",
 )
-GAIN_POLICIES: tuple[str, ...] = ("rbf_gain", "const_gain", "const_gain_damper")
+GAIN_POLICIES: tuple[str, ...] = ("rbf_gain", "fosmc_lqr_damper", "const_gain", "const_gain_damper")
+#: Gain-mode schedulers of the controller family: name -> the gain schedule they act on.
+GAIN_CONTROLLERS: dict[str, str] = {"fosmc_lqr_damper": "gains_damper"}
 #: The gain schedule of each constant-action baseline.
 CONST_SCHEDULES: dict[str, str] = {"const_gain": "gains", "const_gain_damper": "gains_damper"}
 #: Every non-agent policy.
@@ -100,6 +108,9 @@ def baseline_entries(
             out.append(Entry(name, "force", _reference(ctrl, params), {**_COST, "action_mode": "force"}))
         elif name == "rbf_gain":
             out.append(Entry(name, "gain", _rbf_gain, {**_COST, "action_mode": "gain"}))
+        elif name in GAIN_CONTROLLERS:
+            kw = {**_COST, "action_mode": "gain", "gain_schedule": GAIN_CONTROLLERS[name]}
+            out.append(Entry(name, "gain", _reference(name), kw))
         elif name in CONST_SCHEDULES:
             action = (const_actions or {}).get(name)
             if action is None:
