@@ -1,6 +1,7 @@
 """What gain scheduling can buy under the paper's law: the RBF scheduler, the constants of each
-action set (train-chosen, and the clairvoyant in-sample bound), the learned schedulers, and
-force-mode policies for scale, on the same held-out cars.
+action set (train-chosen, and the clairvoyant in-sample bound), the damper weights tracking the
+optimum (``fosmc_lqr_damper``), the learned schedulers, and force-mode policies for scale, on
+the same held-out cars.
 
 Every row runs on the benchmark gain env's reward (``HalfCarGainBench-v0``, 10 ms, 10 s) on road
 seeds 3100+ (used by no training run, no search and no suite): ``--cars`` seeds per scenario of
@@ -137,6 +138,11 @@ def main() -> None:
             f"constant, clairvoyant per scenario ({schedule}, in-sample bound)",
             lambda s, clair=clair, schedule=schedule: per_scenario_costs(clair[s], J[s], schedule),
         )
+    tracker = {"gain_schedule": "gains_damper"}
+    add(
+        "fosmc_lqr_damper (gains_damper tracking lqr, privileged)",
+        lambda s: costs(lambda env: ReferencePolicy(env, "fosmc_lqr_damper"), J[s], "gain", tracker),
+    )
     for name in [a for a in args.agents.split(",") if a]:
         try:
             agent = load_agent(name)

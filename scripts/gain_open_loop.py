@@ -35,8 +35,13 @@ REWARD = {"reward_weights": _registration.BENCHMARK_KWARGS["reward_weights"]}
 
 def reference_costs(name: str, sc, seeds: list[int], mode: str, duration: float) -> np.ndarray:
     over = {**REWARD, "action_mode": mode}
+    if name == "fosmc_lqr_damper":
+        over["gain_schedule"] = "gains_damper"
     eid = _registration.BENCHMARK_GAIN_ENV_ID if mode == "gain" else _registration.BENCHMARK_ENV_ID
-    policy = RbfGainScheduler if name == "rbf_gain" else (lambda env: ReferencePolicy(env, name))
+    if name == "rbf_gain":
+        policy = lambda env: RbfGainScheduler(env)  # noqa: E731 - a factory env -> policy
+    else:
+        policy = lambda env: ReferencePolicy(env, name)  # noqa: E731
     runs = ev.run_env(
         policy,
         [(replace(sc, duration=duration), seeds)],
@@ -61,6 +66,11 @@ def main() -> None:
     ap.add_argument("--block", type=float, default=0.1, help="s per block of constant action")
     ap.add_argument("--duration", type=float, default=5.0, help="s per episode")
     ap.add_argument("--json", type=Path, default=None, help="write the raw numbers here")
+    ap.add_argument(
+        "--references-only",
+        action="store_true",
+        help="only the reference rows on the same roads (no search: seconds, not the search's ~40 min)",
+    )
     args = ap.parse_args()
     seeds = [int(s) for s in args.seeds.split(",")]
     scenarios = [_scenarios.load(s)[0] for s in SUITES]
@@ -70,11 +80,14 @@ def main() -> None:
         passive[suite] = reference_costs("passive", sc, seeds, "force", args.duration)
         refs[suite] = {
             "rbf_gain": reference_costs("rbf_gain", sc, seeds, "gain", args.duration),
+            "fosmc_lqr_damper (gains_damper tracking lqr, causal, privileged)": reference_costs(
+                "fosmc_lqr_damper", sc, seeds, "gain", args.duration
+            ),
             "lqr (force, the optimum)": reference_costs("lqr", sc, seeds, "force", args.duration),
         }
     rows: dict[str, dict[str, np.ndarray]] = {}
     raw: dict = {"seeds": seeds, "duration": args.duration, "block": args.block}
-    for schedule in args.schedules.split(","):
+    for schedule in [] if args.references_only else args.schedules.split(","):
         choice = gc.train_chosen_constant(schedule)
         t = time.time()
         bound = open_loop_bound(

@@ -708,7 +708,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     t.add_argument(
         "--residual-on",
         default=None,
-        help="force mode: learn a residual on this reference controller (e.g. lqr; env residual_on)",
+        help="learn a residual on this reference controller (env residual_on): force mode e.g. lqr, "
+        "gain mode a scheduler of the law (fosmc, rbf_fosmc, fosmc_lqr_damper with gains_damper)",
     )
     t.add_argument(
         "--action-scale",

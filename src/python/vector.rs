@@ -16,6 +16,7 @@ use super::params::params_from;
 use super::randomisation::DomainRandomisation;
 use super::simulate::{control_steps, AnyRoad};
 use super::to_py;
+use crate::control::sliding::SlidingParams;
 use crate::control::{ControllerConfig, ControllerKind};
 use crate::error::Error;
 use crate::memory::try_filled;
@@ -342,7 +343,17 @@ impl VecCore {
             gain_law,
             residual_on: match residual_on {
                 None => None,
-                Some(name) => Some(ControllerConfig::defaults(ControllerKind::parse(name).map_err(to_py)?)),
+                Some(name) => {
+                    let base = ControllerConfig::defaults(ControllerKind::parse(name).map_err(to_py)?);
+                    // In gain mode the base schedules the env's own law (its gains its own).
+                    Some(match action_mode {
+                        ActionMode::Force => base,
+                        ActionMode::Gain => ControllerConfig {
+                            sliding: SlidingParams { gain: base.sliding.gain, ..gain_law },
+                            ..base
+                        },
+                    })
+                }
             },
             residual_scale,
             action_scale,

@@ -19,6 +19,9 @@
 //! - residual (force mode with `residual_on = Some(controller)`): the forces of that reference
 //!   controller (run inside the env every control period, e.g. `lqr` designed on this env's
 //!   reward) plus `a · residual_scale · force_limit`; `a = 0` reproduces the controller exactly.
+//!   In gain mode the base is a scheduler of the env's law (`smc`, `fosmc`, `rbf_fosmc`,
+//!   `fosmc_lqr_damper`) and the applied action is its action ([`gain_actions`]) plus
+//!   `a · residual_scale`, clipped to [-1, 1].
 //!
 //! # Observation (f32, each entry divided by its scale, non-finite → 0, clipped to ±[`OBS_CLIP`])
 //! | index | quantity | unit | scale |
@@ -37,6 +40,7 @@
 //! | `observe_fault`: +2 | actuator effectiveness front, rear | – | 1 |
 //! | `observe_state` (privileged): +3 | tire deflection front, rear `zu − zg`; road height rear minus front `zg2 − zg1` | m | 0.01, 0.01, 0.05 |
 //! | `residual_on`: +2 | the base controller's forces of the last control period, front, rear | N | `residual_scale · force_limit` |
+//! | `residual_on`, gain mode: +A (the action dimension) instead | the base scheduler's action of the last control period | – | 1 |
 //! | `observe_force`: +2 | delivered actuator forces at the end of the period (after faults; a load cell measures them) | N | 0.1 · force_limit |
 //! | `road_history = K` (privileged): +K | front road height `j (a+b)/(v K)` s ago minus the height under the front wheel now, j = 1..K (what the rear wheel is about to drive over) | m | 0.05 |
 //! | `history = H`: +H × the above | the observation (all rows above) of the `h`-th previous control period, h = 1..H; after a reset, the reset observation | – | – |
@@ -192,6 +196,21 @@ pub fn action_of(a: &[f64]) -> Action {
     let mut out = [0.0; MAX_ACTION_DIM];
     let n = a.len().min(MAX_ACTION_DIM);
     out[..n].copy_from_slice(&a[..n]);
+    out
+}
+
+/// The gain-mode action (unclipped; zeros past [`EnvConfig::action_dim`]) of a scheduler that
+/// has just commanded: its switching gains `2 K / k_max − 1`, and with
+/// [`GainSchedule::GainsDamper`] its damper weights `2 c / damper_cancel_max − 1` (the env law's
+/// own `damper_cancel` for a scheduler that does not schedule them).
+pub fn gain_actions(ctrl: &dyn Controller, cfg: &EnvConfig) -> Action {
+    let k = ctrl.gains();
+    let mut out = [2.0 * k[0] / cfg.k_max[0] - 1.0, 2.0 * k[1] / cfg.k_max[1] - 1.0, 0.0, 0.0];
+    if cfg.gain_schedule == GainSchedule::GainsDamper {
+        let c = ctrl.damper_weights().unwrap_or([cfg.gain_law.damper_cancel; 2]);
+        out[2] = 2.0 * c[0] / cfg.damper_cancel_max - 1.0;
+        out[3] = 2.0 * c[1] / cfg.damper_cancel_max - 1.0;
+    }
     out
 }
 
@@ -442,16 +461,53 @@ impl EnvConfig {
             return Err(Error::range("history", self.history as f64, format!("[0, {MAX_HISTORY}]")));
         }
         if let Some(base) = &self.residual_on {
-            if self.action_mode != ActionMode::Force {
-                return Err(Error::invalid(
-                    "residual_on",
-                    crate::control::CONTROLLER_NAMES[base.kind as usize],
-                    "None in gain mode (residual actions are forces: use action_mode=\"force\")",
-                ));
-            }
             base.validate()?;
+            if self.action_mode == ActionMode::Gain {
+                self.check_gain_scheduler("residual_on", base)?;
+            }
         }
         self.gain_law.validate()
+    }
+
+    /// Whether `config` can schedule this gain-mode env's law: `smc`, `fosmc`, `rbf_fosmc`, or
+    /// `fosmc_lqr_damper` with [`GainSchedule::GainsDamper`], on the env's sliding law (the
+    /// switching gains aside). `field` names the setting in the error.
+    pub fn check_gain_scheduler(&self, field: &str, config: &ControllerConfig) -> Result<()> {
+        let name = crate::control::CONTROLLER_NAMES[config.kind as usize];
+        if config.kind.is_lqr()
+            || matches!(config.kind, ControllerKind::Passive | ControllerKind::RbfFosmcFtc)
+        {
+            return Err(Error::invalid(
+                field,
+                name,
+                "smc, fosmc, rbf_fosmc or fosmc_lqr_damper in gain mode (the action is a pair of \
+                 switching gains; use action_mode=\"force\" for passive, rbf_fosmc_ftc and lqr)",
+            ));
+        }
+        if config.kind == ControllerKind::FosmcLqrDamper && self.gain_schedule != GainSchedule::GainsDamper {
+            return Err(Error::invalid(
+                field,
+                name,
+                "a gain-mode env with gain_schedule=\"gains_damper\" (it schedules the damper weights)",
+            ));
+        }
+        let law = self.gain_law;
+        if (SlidingParams { gain: law.gain, ..config.sliding }) != law {
+            return Err(Error::invalid(
+                field,
+                name,
+                "the env's sliding law in gain mode (tune the env's gain_law_params instead)",
+            ));
+        }
+        Ok(())
+    }
+
+    /// Observation entries of the residual base: its forces (force mode) or its action (gain).
+    fn base_obs_dim(&self) -> usize {
+        match self.action_mode {
+            ActionMode::Force => 2,
+            ActionMode::Gain => self.action_dim(),
+        }
     }
 
     /// `config` as it runs in this env: an `lqr` takes the env's reward weights as its cost
@@ -499,7 +555,7 @@ impl EnvConfig {
             + self.preview
             + if self.observe_fault { 2 } else { 0 }
             + if self.observe_state { 3 } else { 0 }
-            + if self.residual_on.is_some() { 2 } else { 0 }
+            + if self.residual_on.is_some() { self.base_obs_dim() } else { 0 }
             + if self.observe_force { 2 } else { 0 }
             + self.road_history
     }
@@ -537,7 +593,16 @@ impl EnvConfig {
             names.extend(["tire_defl_front", "tire_defl_rear", "road_slope"].map(String::from));
         }
         if self.residual_on.is_some() {
-            names.extend(["base_force_front", "base_force_rear"].map(String::from));
+            let base: &[&str] = match self.action_mode {
+                ActionMode::Force => &["base_force_front", "base_force_rear"],
+                ActionMode::Gain => &[
+                    "base_action_heave_gain",
+                    "base_action_pitch_gain",
+                    "base_action_damper_front",
+                    "base_action_damper_rear",
+                ],
+            };
+            names.extend(base[..self.base_obs_dim()].iter().map(|s| s.to_string()));
         }
         if self.observe_force {
             names.extend(["force_front", "force_rear"].map(String::from));
@@ -689,7 +754,7 @@ pub struct EnvCarSnapshot<'a> {
     /// The residual base controller's memory.
     base: Option<ControllerSnapshot<'a>>,
     last_action: Action,
-    last_base: [f64; 2],
+    last_base: Action,
     steps: u32,
     needs_reset: bool,
     diverged: bool,
@@ -717,8 +782,9 @@ pub struct EnvCar {
     /// The residual base controller ([`EnvConfig::residual_on`]).
     base: Option<Box<dyn Controller>>,
     last_action: Action,
-    /// The residual base's forces of the last control period, N.
-    last_base: [f64; 2],
+    /// The residual base's forces of the last control period (N; force mode), or its action
+    /// (gain mode).
+    last_base: Action,
     steps: u32,
     needs_reset: bool,
     diverged: bool,
@@ -782,7 +848,7 @@ impl EnvCar {
             law,
             base,
             last_action: [0.0; MAX_ACTION_DIM],
-            last_base: [0.0; 2],
+            last_base: [0.0; MAX_ACTION_DIM],
             steps: 0,
             needs_reset: false,
             diverged: false,
@@ -1011,7 +1077,7 @@ impl EnvCar {
         }
         self.episodes = self.episodes.wrapping_add(1);
         self.last_action = [0.0; MAX_ACTION_DIM];
-        self.last_base = [0.0; 2];
+        self.last_base = [0.0; MAX_ACTION_DIM];
         self.steps = 0;
         self.needs_reset = false;
         self.diverged = false;
@@ -1245,12 +1311,20 @@ impl EnvCar {
                 }
                 Some(base) => {
                     let u = base.command(&self.car);
-                    self.last_base = u;
+                    self.last_base = [u[0], u[1], 0.0, 0.0];
                     let r = cfg.residual_scale * force_limit;
                     [u[0] + a[0] * r, u[1] + a[1] * r].map(|v| if v.is_finite() { v } else { 0.0 })
                 }
             },
             Some(law) => {
+                // A residual on a scheduler: its action for this period plus the agent's.
+                if let Some(base) = self.base.as_mut() {
+                    base.command(&self.car);
+                    self.last_base = gain_actions(base.as_ref(), cfg);
+                    for i in 0..dim {
+                        a[i] = (self.last_base[i] + cfg.residual_scale * a[i]).clamp(-1.0, 1.0);
+                    }
+                }
                 let gains = [0.5 * (a[0] + 1.0) * cfg.k_max[0], 0.5 * (a[1] + 1.0) * cfg.k_max[1]];
                 let u = match cfg.gain_schedule {
                     GainSchedule::Gains => law.demand(&self.car, gains),
@@ -1374,10 +1448,15 @@ impl EnvCar {
             at += 3;
         }
         if cfg.residual_on.is_some() {
-            let unit = cfg.residual_scale * self.car.params().force_limit;
-            out[at] = scaled(self.last_base[0], unit);
-            out[at + 1] = scaled(self.last_base[1], unit);
-            at += 2;
+            let d = cfg.base_obs_dim();
+            let unit = match cfg.action_mode {
+                ActionMode::Force => cfg.residual_scale * self.car.params().force_limit,
+                ActionMode::Gain => 1.0,
+            };
+            for i in 0..d {
+                out[at + i] = scaled(self.last_base[i], unit);
+            }
+            at += d;
         }
         if cfg.observe_force {
             let unit = FORCE_OBS_SCALE * self.car.params().force_limit;

@@ -19,9 +19,9 @@
 //! seen through [`EnvCar::episode`]). Asking twice in the same control period returns the same
 //! action without advancing the controller; a car whose episode ended (the next step resets it
 //! and ignores its action) gets zeros.
-use crate::control::{Controller, ControllerConfig, ControllerKind, ControllerSnapshot, CONTROLLER_NAMES};
-use crate::error::{Error, Result};
-use crate::rl::env::{ActionMode, EnvCar, EnvConfig, GainSchedule, MAX_ACTION_DIM};
+use crate::control::{Controller, ControllerConfig, ControllerSnapshot};
+use crate::error::Result;
+use crate::rl::env::{gain_actions, ActionMode, EnvCar, EnvConfig, MAX_ACTION_DIM};
 use serde::{Deserialize, Serialize};
 
 /// Where one car's controller is in its car's episode.
@@ -64,41 +64,14 @@ impl std::fmt::Debug for ReferencePolicy {
 
 impl ReferencePolicy {
     /// `cars` controllers of `config` for an environment `env` (called every control period).
-    /// In gain mode `config` must use the env's sliding law (switching gains aside) and be one
-    /// of `smc`, `fosmc`, `rbf_fosmc`. An `lqr` config takes the env's reward weights as its cost
+    /// In gain mode `config` must schedule the env's law ([`EnvConfig::check_gain_scheduler`]).
+    /// An `lqr` config takes the env's reward weights as its cost
     /// weights (the env's weights win over `config.lqr`'s).
     pub fn new(config: &ControllerConfig, env: &EnvConfig, cars: usize) -> Result<Self> {
         let config = env.on_env_reward(*config);
         config.validate()?;
-        let name = CONTROLLER_NAMES[config.kind as usize];
         if env.action_mode == ActionMode::Gain {
-            if config.kind.is_lqr()
-                || matches!(config.kind, ControllerKind::Passive | ControllerKind::RbfFosmcFtc)
-            {
-                return Err(Error::invalid(
-                    "controller",
-                    name,
-                    "smc, fosmc, rbf_fosmc or fosmc_lqr_damper in gain mode (the action is a pair of \
-                     switching gains; use action_mode=\"force\" for passive, rbf_fosmc_ftc and lqr)",
-                ));
-            }
-            if config.kind == ControllerKind::FosmcLqrDamper && env.gain_schedule != GainSchedule::GainsDamper
-            {
-                return Err(Error::invalid(
-                    "controller",
-                    name,
-                    "a gain-mode env with gain_schedule=\"gains_damper\" (it schedules the damper weights)",
-                ));
-            }
-            let law = env.gain_law;
-            let mine = crate::control::sliding::SlidingParams { gain: law.gain, ..config.sliding };
-            if mine != law {
-                return Err(Error::invalid(
-                    "controller",
-                    name,
-                    "the env's sliding law in gain mode (tune the env's gain_law_params instead)",
-                ));
-            }
+            env.check_gain_scheduler("controller", &config)?;
         }
         let period = env.control_period();
         let first = config.build(period)?;
@@ -205,22 +178,7 @@ pub(crate) fn act(car: &EnvCar, ctrl: &mut dyn Controller, slot: &mut Slot, out:
             let f = forces.map(|u| to_action(u / unit));
             [f[0], f[1], 0.0, 0.0]
         }
-        ActionMode::Gain => {
-            let k = ctrl.gains();
-            let damper = match cfg.gain_schedule {
-                GainSchedule::Gains => [0.0; 2],
-                GainSchedule::GainsDamper => {
-                    let c = ctrl.damper_weights().unwrap_or([cfg.gain_law.damper_cancel; 2]);
-                    c.map(|c| to_action(2.0 * c / cfg.damper_cancel_max - 1.0))
-                }
-            };
-            [
-                to_action(2.0 * k[0] / cfg.k_max[0] - 1.0),
-                to_action(2.0 * k[1] / cfg.k_max[1] - 1.0),
-                damper[0],
-                damper[1],
-            ]
-        }
+        ActionMode::Gain => gain_actions(ctrl, cfg).map(to_action),
     };
     *slot = Slot { started: true, at, action };
     out.copy_from_slice(&action[..out.len()]);

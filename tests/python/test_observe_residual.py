@@ -81,10 +81,77 @@ def test_residual_adds_scaled_forces_to_the_base():
     np.testing.assert_allclose(info["force"], [[300.0, -600.0], [0.0, 1500.0]], rtol=1e-6)
 
 
+GAINS_DAMPER = {"action_mode": "gain", "gain_schedule": "gains_damper"}
+
+
+@pytest.mark.parametrize("base", ["rbf_fosmc", "fosmc_lqr_damper"])
+def test_gain_mode_residual_zero_reproduces_the_scheduler(base):
+    kw = {**GAINS_DAMPER, "road": hg.Road.iso8608("D"), "max_episode_steps": 300}
+    res = _vec(3, residual_on=base, **kw)
+    ref = _vec(3, **kw)
+    res.reset(seed=2)
+    ref.reset(seed=2)
+    policy = hg.ReferencePolicy(ref, base)
+    for _ in range(250):
+        o_res, r_res, *_, i_res = res.step(np.zeros((3, 4), dtype=np.float32))
+        act, _ = policy.predict(None)
+        _, r_ref, *_, i_ref = ref.step(act)
+        # The observed base action is the scheduler's (the policy's passes through float32).
+        np.testing.assert_allclose(o_res[:, -4:], act, rtol=0, atol=1e-6)
+    np.testing.assert_allclose(i_res["state"], i_ref["state"], rtol=0, atol=1e-7)
+    np.testing.assert_allclose(r_res, r_ref, rtol=1e-5)
+    assert res.unwrapped._engine.obs_names[-4:] == [
+        "base_action_heave_gain",
+        "base_action_pitch_gain",
+        "base_action_damper_front",
+        "base_action_damper_rear",
+    ]
+
+
+def test_gain_mode_residual_adds_scaled_actions_clipped_to_the_band():
+    """With fosmc (constant gains, the law's damper weight 0) as the base, a residual of a
+    moves each knob by a · residual_scale in action units, clipped at the band's edges."""
+    kw = {**GAINS_DAMPER, "road": hg.Road.iso8608("C"), "max_episode_steps": 50}
+    scale = 0.5
+    res = _vec(2, residual_on="fosmc", residual_scale=scale, **kw)
+    ref = _vec(2, **kw)
+    res.reset(seed=5)
+    ref.reset(seed=5)
+    base = hg.ReferencePolicy(ref, "fosmc")
+    rng = np.random.default_rng(0)
+    for _ in range(40):
+        a = rng.uniform(-1, 1, size=(2, 4)).astype(np.float32)
+        b, _ = base.predict(None)
+        applied = np.clip(b.astype(np.float64) + scale * a, -1, 1)
+        *_, i_res = res.step(a)
+        *_, i_ref = ref.step(applied.astype(np.float32))
+    assert b[0, 2] == -1.0  # the damper weight's edge: a negative residual stays at it
+    np.testing.assert_allclose(i_res["state"], i_ref["state"], rtol=0, atol=1e-7)
+
+
+def test_gain_mode_residual_passes_the_checker_and_snapshots():
+    from gymnasium.utils.env_checker import check_env
+
+    env = gym.make(ENV_ID, residual_on="fosmc_lqr_damper", **GAINS_DAMPER)
+    check_env(env.unwrapped, skip_render_check=True)
+    venv = _vec(2, residual_on="fosmc_lqr_damper", **GAINS_DAMPER)
+    venv.reset(seed=3)
+    a = np.full((2, 4), 0.1, dtype=np.float32)
+    for _ in range(30):
+        venv.step(a)
+    state = venv.unwrapped.get_state()
+    first = [venv.step(a)[0] for _ in range(20)]
+    venv.unwrapped.set_state(state)
+    for expected in first:
+        np.testing.assert_array_equal(venv.step(a)[0], expected)
+
+
 @pytest.mark.parametrize(
     "kwargs, field",
     [
         ({"residual_on": "lqr", "action_mode": "gain"}, "residual_on"),
+        ({"residual_on": "rbf_fosmc_ftc", "action_mode": "gain"}, "residual_on"),
+        ({"residual_on": "fosmc_lqr_damper", "action_mode": "gain"}, "gains_damper"),
         ({"residual_on": "wobble"}, "controller"),
         ({"residual_on": 3}, "residual_on"),
         ({"residual_scale": 0.0}, "residual_scale"),
