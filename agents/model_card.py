@@ -89,7 +89,12 @@ def _observes(meta: Mapping[str, Any]) -> list[str]:
         out.append(f"its last {kw['history']} observations (`history`)")
     if meta.get("algo") == "ppo_lstm":
         out.append("an LSTM's memory of what it has observed (RecurrentPPO)")
-    if kw.get("residual_on"):
+    if kw.get("residual_on") and kw.get("action_mode") == "gain":
+        out.append(
+            f"the action of its base scheduler `{kw['residual_on']}` (it learns a residual on it, "
+            "in action units × `residual_scale`)"
+        )
+    elif kw.get("residual_on"):
         out.append(f"the forces of its base controller `{kw['residual_on']}` (it learns a residual on it)")
     scale = float(kw.get("action_scale", 1.0))
     if scale != 1.0:

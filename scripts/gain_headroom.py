@@ -38,6 +38,7 @@ GAIN_AGENTS = (
     "ppo-gain-curriculum",
     "ppo-gain-damper-healthy",
     "ppo-gain-damper-curriculum",
+    "ppo-gain-damper-tracker-curriculum",
 )
 REWARD = {"reward_weights": _registration.BENCHMARK_KWARGS["reward_weights"]}
 
