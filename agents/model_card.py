@@ -131,6 +131,15 @@ def card(name: str, meta: Mapping[str, Any], rows: Sequence[Mapping[str, Any]]) 
         + (f", never drawing {', '.join(excluded)}" if excluded else ""),
         f"- Seed {meta.get('seed')}, {meta.get('timesteps')} env steps, {meta.get('wall_time_s')} s wall "
         f"time ({meta.get('machine', '?')}); command: `{meta.get('command', '?')}`",
+        *(
+            [
+                f"- The model is the evaluation callback's best (`best_model.zip`, RL Zoo's `--load-best`), "
+                f"at {meta['best_model']['timesteps']} steps: chosen on the training run's evaluation "
+                "cars (seeds 500000+), never on the benchmark's"
+            ]
+            if meta.get("shipped_model") == "best_model.zip" and meta.get("best_model")
+            else []
+        ),
         f"- Policy: {hp.get('policy', 'MlpPolicy')}"
         + (f", `policy_kwargs={hp['policy_kwargs']}`" if hp.get("policy_kwargs") else ""),
         "- Versions: " + ", ".join(f"{k} {v}" for k, v in (meta.get("versions") or {}).items()),

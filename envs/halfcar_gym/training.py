@@ -302,6 +302,38 @@ def _fixed_seed_env_class():
     return FixedSeedVecEnv
 
 
+#: The evaluation callback's best model (RL Zoo's name) and the observation statistics it goes
+#: with, saved beside ``model.zip`` whenever an evaluation beats every earlier one.
+BEST_MODEL = "best_model.zip"
+BEST_VECNORMALIZE = "best_vecnormalize.pkl"
+
+
+def _save_best_class():
+    from stable_baselines3.common.callbacks import BaseCallback
+
+    class SaveBestStatistics(BaseCallback):
+        """On a new best evaluation: the training VecNormalize's statistics beside the best model
+        (what RL Zoo's SaveVecNormalizeCallback does), and the step and score of that best."""
+
+        def __init__(self, folder: Path):
+            super().__init__()
+            self.folder = folder
+            self.best: dict[str, float] = {}
+
+        def _on_step(self) -> bool:
+            norm = self.model.get_vec_normalize_env()
+            if norm is not None:
+                norm.save(str(self.folder / BEST_VECNORMALIZE))
+            parent = self.parent
+            self.best = {
+                "timesteps": int(self.num_timesteps),
+                "eval_mean_reward": float(getattr(parent, "best_mean_reward", math.nan)),
+            }
+            return True
+
+    return SaveBestStatistics
+
+
 def make_sb3_env(env_id: str, n_envs: int, env_kwargs: Mapping[str, Any], seed: int):
     """``to_sb3(make_vec(...))`` seeded so that car i starts on ``seed + i``."""
     import gymnasium as gym
@@ -419,13 +451,17 @@ def train(
         **algo_kw,
     )
     freq = max(1, (eval_freq or max(total // 10, 1)) // n_envs)
+    save_best = _save_best_class()(out)
     callbacks = [
         EvalCallback(
             eval_env,
             n_eval_episodes=eval_cars,
             eval_freq=freq,
             log_path=str(out),
-            best_model_save_path=None,
+            # RL Zoo's best_model.zip: the checkpoint of the best evaluation, for model selection
+            # on the evaluation cars (never the benchmark's seeds); model.zip stays the last.
+            best_model_save_path=str(out),
+            callback_on_new_best=save_best,
             deterministic=True,
             verbose=0,
         ),
@@ -474,6 +510,8 @@ def train(
         # Whole rollouts (PPO: n_steps x n_envs) or whole train_freq x n_envs steps: >= requested.
         "timesteps": int(model.num_timesteps),
         "tensorboard_log": None if tb is None else str(tb),
+        # The evaluation callback's best (BEST_MODEL): load it with agents.load(out / BEST_MODEL).
+        "best_model": save_best.best or None,
         "wall_time_s": round(wall, 1),
         "env_time_s": round(timed.env_seconds, 1),
         "env_time_share": round(timed.env_seconds / wall, 4) if wall > 0 else math.nan,

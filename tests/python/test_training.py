@@ -71,6 +71,32 @@ def test_tiny_training_run_saves_a_loadable_agent(tmp_path, algo, mode):
         assert later.shape == (3, 2)
 
 
+def test_best_model_and_checkpoints_load_with_their_own_statistics(tmp_path):
+    """RL Zoo's best_model.zip: the evaluation callback's best, saved with the observation
+    statistics of that moment; checkpoints load with theirs; model.zip stays the last."""
+    res = train("ppo", "force", timesteps=512, seed=2, out=tmp_path / "run", hyperparams=TINY["ppo"],
+                env_kwargs={"max_episode_steps": 50}, eval_cars=2, eval_freq=128, progress=False)  # fmt: skip
+    out = res.out
+    assert (out / "best_model.zip").is_file() and (out / "best_vecnormalize.pkl").is_file()
+    best = res.meta["best_model"]
+    curve = np.load(out / "evaluations.npz")
+    k = int(np.argmax(curve["results"].mean(axis=1)))
+    assert best["timesteps"] == int(curve["timesteps"][k])
+    assert best["eval_mean_reward"] == pytest.approx(float(curve["results"][k].mean()))
+    agent = agents.load(out / "best_model.zip")
+    assert agent.name == "run-best" and agent.env_kwargs == agents.load(out).env_kwargs
+    last = agents.load(out)
+    env = gym.make_vec(agent.env_id, num_envs=2, vectorization_mode="vector_entry_point", **agent.env_kwargs)
+    obs, _ = env.reset(seed=1)
+    if k < len(curve["timesteps"]) - 1:  # an earlier best is another policy and other statistics
+        assert not np.array_equal(agent.predict(obs)[0], last.predict(obs)[0])
+        assert (out / "best_vecnormalize.pkl").read_bytes() != (out / "vecnormalize.pkl").read_bytes()
+    ckpt = sorted((out / "checkpoints").glob("model_*_steps.zip"))[0]
+    step = ckpt.stem.split("_")[1]
+    assert agents.load(ckpt).name == f"run-{step}"
+    assert agents.load(ckpt).predict(obs)[0].shape == (2, 2)
+
+
 def test_agent_refuses_observations_of_another_env(tmp_path):
     res = train("ppo", "force", timesteps=128, out=tmp_path / "r", hyperparams=TINY["ppo"], eval_cars=1,
                 progress=False)  # fmt: skip

@@ -192,6 +192,10 @@ class Agent:
             name = f"{run.parent.name}/{run.name}"  # <algo>/<env>_<n>: runs of two algos differ
         else:
             run, model_path = (path.parent, path) if path.suffix == ".zip" else (path, path / "model.zip")
+            # A checkpoint checkpoints/model_<n>_steps.zip belongs to the run folder above it.
+            step = re.fullmatch(r"model_(\d+)_steps\.zip", model_path.name)
+            if step and run.name == "checkpoints":
+                run = run.parent
             meta_path = run / "meta.json"
             if not meta_path.is_file() or not model_path.is_file():
                 raise ValueError(
@@ -199,8 +203,13 @@ class Agent:
                     "an RL Zoo run folder logs/<algo>/<env>_<n> (<env>.zip and <env>/args.yml)"
                 )
             meta = _read_meta(meta_path)
-            norm_path = run / "vecnormalize.pkl"
-            name = run.name
+            # A saved model other than the last goes with the statistics saved beside it.
+            norm_path, name = run / "vecnormalize.pkl", run.name
+            if model_path.name == "best_model.zip":
+                norm_path, name = run / "best_vecnormalize.pkl", f"{run.name}-best"
+            elif step:
+                norm_path = model_path.parent / f"model_vecnormalize_{step[1]}_steps.pkl"
+                name = f"{run.name}-{step[1]}"
         if not model_path.is_file():
             raise ValueError(f"agent {str(path)!r}: no model file {str(model_path)!r}")
         norm = None
@@ -334,7 +343,9 @@ def _read_norm(data: bytes, where: str) -> Any:
 
 def load(name: str | Path) -> Agent:
     """A shipped agent by name (see :func:`list`), or a run folder by path: ``halfcar-gym train``'s
-    output or an RL Zoo run ``logs/<algo>/<env>_<n>`` (or a ``.zip`` model inside either)."""
+    output or an RL Zoo run ``logs/<algo>/<env>_<n>`` (or a ``.zip`` model inside either: a
+    train run's ``best_model.zip``, the evaluation callback's best, or a checkpoint
+    ``checkpoints/model_<n>_steps.zip``, each with the observation statistics saved with it)."""
     if isinstance(name, str) and name in list():
         return Agent(_root() / name)
     path = Path(name)
