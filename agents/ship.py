@@ -4,8 +4,9 @@
 
 Copies ``model.zip``, ``vecnormalize.pkl``, ``meta.json`` and ``evaluations.npz`` (the learning
 curve; with ``--best`` the evaluation callback's ``best_model.zip`` and its statistics as the
-model, recorded in ``meta.json`` as ``shipped_model``), after loading the run with :func:`halfcar_gym.agents.load` and predicting on a fresh env
-built from its ``env_kwargs`` (so nothing broken ships). Refuses a model over ``--max-kib``.
+model, recorded in ``meta.json`` as ``shipped_model``), after loading the run with
+:func:`halfcar_gym.agents.load` and predicting on a fresh env built from its ``env_kwargs`` (so
+nothing broken ships). Refuses a model over ``--max-kib``.
 """
 
 from __future__ import annotations
