@@ -58,7 +58,10 @@ for seed in 1 2; do  # extra training seeds of the two best memory agents (docs/
   run ppo-force-road-healthy "$seed" --algo ppo --action-mode force "${RD[@]}" &
   run ppo-force-residual-lqg-curriculum "$seed" "${RL[@]}" & wait
 done
-for name in ppo-force-road-linear-healthy ppo-force-sensors-history-linear-healthy sac-force-road-linear-healthy \
+# SAC's curve plateaus with ±0.01 of noise: it ships the evaluation callback's best model (RL Zoo's
+# --load-best, chosen on the evaluation cars), PPO's best is its last (docs/results.md).
+.venv/bin/python agents/ship.py runs/sac-force-road-linear-healthy-s0 sac-force-road-linear-healthy --best
+for name in ppo-force-road-linear-healthy ppo-force-sensors-history-linear-healthy \
             ppo-force-road-healthy ppo-force-sensors-history-healthy sac-force-road-healthy ppo-force-road-curriculum \
             ppo-force-residual-lqg-curriculum ppo-lstm-force-sensors-healthy \
             ppo-force-healthy ppo-force-curriculum ppo-force-curriculum-forcesensor ppo-force-sensors-curriculum \

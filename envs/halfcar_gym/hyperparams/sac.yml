@@ -10,7 +10,8 @@
 # per two transitions (one per 8 was measured too few: docs/results.md).
 # What makes SAC learn the optimum's form is a linear actor on the road history (--road-history 32
 # --params gamma:0.95 target_entropy:-4.0 "policy_kwargs:dict(log_std_init=-3, net_arch=dict(pi=[],
-# qf=[64, 64]))"): 1.06 x lqr in 150 k steps; the shipped sac-force-road-linear-healthy, docs/results.md.
+# qf=[64, 64]))"): 1.06-1.08 x lqr in 150 k steps, 1.045-1.066 x for the evaluation callback's
+# best_model.zip (the shipped sac-force-road-linear-healthy ships seed 0's), docs/results.md.
 halfcar_gym/HalfCarBench-v0:
   n_timesteps: !!float 3e5
   policy: 'MlpPolicy'
