@@ -20,7 +20,9 @@ run ppo-gain-damper-healthy 0 "${GD[@]}" & run ppo-gain-damper-curriculum 0 "${G
 run ppo-gain-damper-curriculum 1 "${GD[@]}" --faults curriculum & run ppo-gain-damper-curriculum 2 "${GD[@]}" --faults curriculum & wait
 # A learned residual on the damper weights that track lqr (fosmc_lqr_damper, privileged; docs/results.md,
 # "Gain scheduling": the base does what the learned schedulers alone did not).
-run ppo-gain-damper-tracker-curriculum 0 "${GD[@]}" --residual-on fosmc_lqr_damper --faults curriculum & wait
+run ppo-gain-damper-tracker-curriculum 0 "${GD[@]}" --residual-on fosmc_lqr_damper --faults curriculum &
+run ppo-gain-damper-tracker-fault-aware-curriculum 0 "${GD[@]}" --residual-on fosmc_lqr_fault_aware_damper \
+    --faults curriculum & wait
 run ppo-force-curriculum-no-stuck 0 --algo ppo --action-mode force --faults curriculum --exclude-kinds stuck &
 run ppo-residual-lqr-curriculum 0 --algo ppo --action-mode force --faults curriculum --residual-on lqr_independent_road & wait
 FS=(--algo ppo --action-mode force --faults curriculum --no-observe-fault)  # force sensors, no privileged fault state
@@ -66,7 +68,7 @@ for name in ppo-force-road-linear-healthy ppo-force-sensors-history-linear-healt
             ppo-force-residual-lqg-curriculum ppo-lstm-force-sensors-healthy \
             ppo-force-healthy ppo-force-curriculum ppo-force-curriculum-forcesensor ppo-force-sensors-curriculum \
             ppo-gain-healthy ppo-gain-curriculum ppo-gain-damper-healthy ppo-gain-damper-curriculum \
-            ppo-gain-damper-tracker-curriculum \
+            ppo-gain-damper-tracker-curriculum ppo-gain-damper-tracker-fault-aware-curriculum \
             ppo-force-curriculum-no-stuck ppo-residual-lqr-curriculum; do
   .venv/bin/python agents/ship.py "runs/$name-s0" "$name"
 done

@@ -39,6 +39,7 @@ GAIN_AGENTS = (
     "ppo-gain-damper-healthy",
     "ppo-gain-damper-curriculum",
     "ppo-gain-damper-tracker-curriculum",
+    "ppo-gain-damper-tracker-fault-aware-curriculum",
 )
 REWARD = {"reward_weights": _registration.BENCHMARK_KWARGS["reward_weights"]}
 
@@ -140,10 +141,11 @@ def main() -> None:
             lambda s, clair=clair, schedule=schedule: per_scenario_costs(clair[s], J[s], schedule),
         )
     tracker = {"gain_schedule": "gains_damper"}
-    add(
-        "fosmc_lqr_damper (gains_damper tracking lqr, privileged)",
-        lambda s: costs(lambda env: ReferencePolicy(env, "fosmc_lqr_damper"), J[s], "gain", tracker),
-    )
+    for name, target in (("fosmc_lqr_damper", "lqr"), ("fosmc_lqr_fault_aware_damper", "lqr_fault_aware")):
+        add(
+            f"{name} (gains_damper tracking {target}, privileged)",
+            lambda s, n=name: costs(lambda env: ReferencePolicy(env, n), J[s], "gain", tracker),
+        )
     for name in [a for a in args.agents.split(",") if a]:
         try:
             agent = load_agent(name)

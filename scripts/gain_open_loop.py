@@ -35,7 +35,7 @@ REWARD = {"reward_weights": _registration.BENCHMARK_KWARGS["reward_weights"]}
 
 def reference_costs(name: str, sc, seeds: list[int], mode: str, duration: float) -> np.ndarray:
     over = {**REWARD, "action_mode": mode}
-    if name == "fosmc_lqr_damper":
+    if name.startswith("fosmc_lqr_"):
         over["gain_schedule"] = "gains_damper"
     eid = _registration.BENCHMARK_GAIN_ENV_ID if mode == "gain" else _registration.BENCHMARK_ENV_ID
     if name == "rbf_gain":
@@ -82,6 +82,9 @@ def main() -> None:
             "rbf_gain": reference_costs("rbf_gain", sc, seeds, "gain", args.duration),
             "fosmc_lqr_damper (gains_damper tracking lqr, causal, privileged)": reference_costs(
                 "fosmc_lqr_damper", sc, seeds, "gain", args.duration
+            ),
+            "fosmc_lqr_fault_aware_damper (tracking lqr_fault_aware, also told the faults)": reference_costs(
+                "fosmc_lqr_fault_aware_damper", sc, seeds, "gain", args.duration
             ),
             "lqr (force, the optimum)": reference_costs("lqr", sc, seeds, "force", args.duration),
         }

@@ -644,7 +644,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         default=None,
         help="comma-separated non-agent policies (default all: passive, skyhook, lqr, lqr_preview, "
         "lqr_fault_aware, lqr_independent_road, lqg, smc, fosmc, rbf_fosmc, rbf_fosmc_ftc, gasmc, psftc, "
-        "rbf_gain, fosmc_lqr_damper, const_gain, const_gain_damper)",
+        "rbf_gain, fosmc_lqr_damper, fosmc_lqr_fault_aware_damper, const_gain, const_gain_damper)",
     )
     b.add_argument("--no-figures", action="store_true", help="tables and CSV only")
     b.add_argument("--no-progress", action="store_true", help="no progress bar")
@@ -709,7 +709,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         "--residual-on",
         default=None,
         help="learn a residual on this reference controller (env residual_on): force mode e.g. lqr, "
-        "gain mode a scheduler of the law (fosmc, rbf_fosmc, fosmc_lqr_damper with gains_damper)",
+        "gain mode a scheduler of the law (fosmc, rbf_fosmc, fosmc_lqr_damper or "
+        "fosmc_lqr_fault_aware_damper with gains_damper)",
     )
     t.add_argument(
         "--action-scale",

@@ -140,10 +140,12 @@ pub enum ControllerKind {
     /// tracks the optimum `lqr`'s force (privileged: `lqr`'s information); the clipped-optimal
     /// schedule of gain mode's damper weights.
     FosmcLqrDamper,
+    /// The same tracking `lqr_fault_aware` (privileged: also told the true faults).
+    FosmcLqrFaultAwareDamper,
 }
 
 /// Names, in the order of [`ControllerKind`].
-pub const CONTROLLER_NAMES: [&str; 11] = [
+pub const CONTROLLER_NAMES: [&str; 12] = [
     "passive",
     "smc",
     "fosmc",
@@ -155,10 +157,11 @@ pub const CONTROLLER_NAMES: [&str; 11] = [
     "lqr_independent_road",
     "lqg",
     "fosmc_lqr_damper",
+    "fosmc_lqr_fault_aware_damper",
 ];
 
 /// Every kind, in the order of [`CONTROLLER_NAMES`].
-pub const CONTROLLER_KINDS: [ControllerKind; 11] = [
+pub const CONTROLLER_KINDS: [ControllerKind; 12] = [
     ControllerKind::Passive,
     ControllerKind::Smc,
     ControllerKind::Fosmc,
@@ -170,6 +173,7 @@ pub const CONTROLLER_KINDS: [ControllerKind; 11] = [
     ControllerKind::LqrIndependentRoad,
     ControllerKind::Lqg,
     ControllerKind::FosmcLqrDamper,
+    ControllerKind::FosmcLqrFaultAwareDamper,
 ];
 
 /// Preview of `lqr_preview` by default, s.
@@ -208,7 +212,12 @@ impl ControllerKind {
     /// Whether the controller runs an LQR of the family designed on the env's reward (the
     /// yardsticks, and the damper scheduler that tracks `lqr`).
     pub fn uses_lqr(self) -> bool {
-        self.is_lqr() || self == ControllerKind::FosmcLqrDamper
+        self.is_lqr() || self.tracks_lqr()
+    }
+
+    /// Whether this is a damper-weight scheduler that tracks an LQR's force.
+    pub fn tracks_lqr(self) -> bool {
+        matches!(self, ControllerKind::FosmcLqrDamper | ControllerKind::FosmcLqrFaultAwareDamper)
     }
 
     /// Whether the surface is fractional by default.
@@ -217,7 +226,8 @@ impl ControllerKind {
             ControllerKind::Fosmc
             | ControllerKind::RbfFosmc
             | ControllerKind::RbfFosmcFtc
-            | ControllerKind::FosmcLqrDamper => 0.3,
+            | ControllerKind::FosmcLqrDamper
+            | ControllerKind::FosmcLqrFaultAwareDamper => 0.3,
             _ => 0.0,
         }
     }
@@ -266,11 +276,11 @@ impl ControllerConfig {
         if self.kind == ControllerKind::Smc && self.sliding.alpha != 0.0 {
             return Err(Error::range("alpha", self.sliding.alpha, "0 for smc (use fosmc for α > 0)"));
         }
-        if self.kind == ControllerKind::FosmcLqrDamper && self.sliding.split != ForceSplit::Decoupled {
+        if self.kind.tracks_lqr() && self.sliding.split != ForceSplit::Decoupled {
             return Err(Error::invalid(
                 "split",
                 "heave_only",
-                "decoupled for fosmc_lqr_damper (its damper weights act per corner)",
+                format!("decoupled for {} (its damper weights act per corner)", self.kind.name()),
             ));
         }
         Ok(())
@@ -289,11 +299,18 @@ impl ControllerConfig {
             ControllerKind::LqrIndependentRoad => Box::new(LqrIndependentRoad::new(self.lqr, dt)?),
             ControllerKind::Lqg => Box::new(super::lqg::Lqg::new(self.lqr, dt)?),
             ControllerKind::Smc | ControllerKind::Fosmc => Box::new(FixedGain { law: law()? }),
-            ControllerKind::FosmcLqrDamper => Box::new(DamperTracksLqr {
-                law: law()?,
-                lqr: Lqr::new(LqrKnows::Delay, self.lqr, dt)?,
-                weights: [self.sliding.damper_cancel; 2],
-            }),
+            ControllerKind::FosmcLqrDamper | ControllerKind::FosmcLqrFaultAwareDamper => {
+                let knows = if self.kind == ControllerKind::FosmcLqrDamper {
+                    LqrKnows::Delay
+                } else {
+                    LqrKnows::Faults
+                };
+                Box::new(DamperTracksLqr {
+                    law: law()?,
+                    lqr: Lqr::new(knows, self.lqr, dt)?,
+                    weights: [self.sliding.damper_cancel; 2],
+                })
+            }
             ControllerKind::RbfFosmc | ControllerKind::RbfFosmcFtc => Box::new(RbfScheduled {
                 law: law()?,
                 rbf: [rbf(0)?, rbf(1)?],

@@ -201,8 +201,8 @@ pub(crate) fn controller_defaults<'py>(py: Python<'py>, name: &str) -> PyResult<
     let lqr = config.kind.is_lqr();
     let preview = config.kind == ControllerKind::LqrPreview;
     let lqg = config.kind == ControllerKind::Lqg;
-    // fosmc_lqr_damper: the sliding law's keys and the LQR's cost weights it tracks.
-    let both = config.kind == ControllerKind::FosmcLqrDamper;
+    // The damper trackers: the sliding law's keys and the LQR's cost weights they track.
+    let both = config.kind.tracks_lqr();
     let shown = |k: &str| {
         let family = if both { !(is_rbf(k) || k.starts_with("ftc_")) } else { is_lqr(k) == lqr };
         family && (preview || k != "lqr_preview_s") && (lqg || k != "lqg_sensor_noise")

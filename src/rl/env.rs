@@ -469,8 +469,9 @@ impl EnvConfig {
         self.gain_law.validate()
     }
 
-    /// Whether `config` can schedule this gain-mode env's law: `smc`, `fosmc`, `rbf_fosmc`, or
-    /// `fosmc_lqr_damper` with [`GainSchedule::GainsDamper`], on the env's sliding law (the
+    /// Whether `config` can schedule this gain-mode env's law: `smc`, `fosmc`, `rbf_fosmc`, or a
+    /// damper tracker (`fosmc_lqr_damper`, `fosmc_lqr_fault_aware_damper`) with
+    /// [`GainSchedule::GainsDamper`], on the env's sliding law (the
     /// switching gains aside). `field` names the setting in the error.
     pub fn check_gain_scheduler(&self, field: &str, config: &ControllerConfig) -> Result<()> {
         let name = crate::control::CONTROLLER_NAMES[config.kind as usize];
@@ -480,11 +481,12 @@ impl EnvConfig {
             return Err(Error::invalid(
                 field,
                 name,
-                "smc, fosmc, rbf_fosmc or fosmc_lqr_damper in gain mode (the action is a pair of \
-                 switching gains; use action_mode=\"force\" for passive, rbf_fosmc_ftc and lqr)",
+                "smc, fosmc, rbf_fosmc, fosmc_lqr_damper or fosmc_lqr_fault_aware_damper in gain mode \
+                 (the action is a pair of switching gains; use action_mode=\"force\" for passive, \
+                 rbf_fosmc_ftc and lqr)",
             ));
         }
-        if config.kind == ControllerKind::FosmcLqrDamper && self.gain_schedule != GainSchedule::GainsDamper {
+        if config.kind.tracks_lqr() && self.gain_schedule != GainSchedule::GainsDamper {
             return Err(Error::invalid(
                 field,
                 name,

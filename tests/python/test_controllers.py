@@ -90,6 +90,7 @@ def test_defaults_and_names():
         "lqr_independent_road",
         "lqg",
         "fosmc_lqr_damper",
+        "fosmc_lqr_fault_aware_damper",
     ]
     d = hg.controller_defaults("fosmc")
     assert 0 < d["alpha"] < 1 and d["split"] == "decoupled"
@@ -111,6 +112,7 @@ def test_defaults_and_names():
         ("fosmc", {"damper_cancel": 2.0}, "damper_cancel"),
         ("fosmc_lqr_damper", {"split": "heave_only"}, "split"),
         ("fosmc_lqr_damper", {"lqr_weight_effort": -1.0}, "lqr_weight_effort"),
+        ("fosmc_lqr_fault_aware_damper", {"split": "heave_only"}, "split"),
     ],
 )
 def test_bad_controller_params(name, params, field):

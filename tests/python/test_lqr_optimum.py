@@ -121,6 +121,7 @@ def linear_costs():
         "rbf_fosmc_ftc",
         "lqr_independent_road",
         "fosmc_lqr_damper",
+        "fosmc_lqr_fault_aware_damper",
     ):
         costs[name] = run_cost(reference(name), cars=12, seed=7100, params=LINEAR)
     for name in agents.list():

@@ -33,7 +33,9 @@ Policies (labels):
   :func:`halfcar_gym.baselines.load_baseline`);
 * gain mode: ``rbf_gain`` (:class:`~halfcar_gym.RbfGainScheduler`), ``fosmc_lqr_damper`` (the
   law's default gains, the damper weight per corner chosen each period to bring the law's force
-  nearest the optimum ``lqr``'s: the clipped-optimal scheduler, privileged) and the best constant action
+  nearest the optimum ``lqr``'s: the clipped-optimal scheduler, privileged),
+  ``fosmc_lqr_fault_aware_damper`` (the same tracking ``lqr_fault_aware``: also told the faults)
+  and the best constant action
   of each action set, ``const_gain`` (the two switching gains) and ``const_gain_damper`` (those and
   the damper weight per corner, ``gain_schedule="gains_damper"``): chosen per control period by
   coordinate search on a G-level grid per action (``const_gain_grid_size``, default 5) over the

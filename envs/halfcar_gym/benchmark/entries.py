@@ -25,6 +25,7 @@ PRIVILEGED: tuple[str, ...] = (
     "lqr_fault_aware",
     "lqr_independent_road",
     "fosmc_lqr_damper",
+    "fosmc_lqr_fault_aware_damper",
 )
 FORCE_POLICIES: tuple[str, ...] = (
     "passive",
@@ -41,9 +42,12 @@ FORCE_POLICIES: tuple[str, ...] = (
     "gasmc",
     "psftc",
 )
-GAIN_POLICIES: tuple[str, ...] = ("rbf_gain", "fosmc_lqr_damper", "const_gain", "const_gain_damper")
 #: Gain-mode schedulers of the controller family: name -> the gain schedule they act on.
-GAIN_CONTROLLERS: dict[str, str] = {"fosmc_lqr_damper": "gains_damper"}
+GAIN_CONTROLLERS: dict[str, str] = {
+    "fosmc_lqr_damper": "gains_damper",
+    "fosmc_lqr_fault_aware_damper": "gains_damper",
+}
+GAIN_POLICIES: tuple[str, ...] = ("rbf_gain", *GAIN_CONTROLLERS, "const_gain", "const_gain_damper")
 #: The gain schedule of each constant-action baseline.
 CONST_SCHEDULES: dict[str, str] = {"const_gain": "gains", "const_gain_damper": "gains_damper"}
 #: Every non-agent policy.
