@@ -11,7 +11,7 @@ ENV_ID = "halfcar_gym/HalfCar-v0"
 STEPS = 60
 
 
-@pytest.mark.parametrize("action_mode", ["force", "gain", "gains_damper"])
+@pytest.mark.parametrize("action_mode", ["force", "gain", "gains_damper", "gains_damper_residual"])
 @pytest.mark.parametrize("num_envs", [1, 4, 33])
 @pytest.mark.parametrize("horizon", [None, 20])
 def test_vector_matches_single(action_mode, num_envs, horizon):
@@ -21,6 +21,8 @@ def test_vector_matches_single(action_mode, num_envs, horizon):
         # Gains well past the default band, so that the rough road ends episodes.
         schedule = "gains" if action_mode == "gain" else "gains_damper"
         kwargs.update(action_mode="gain", gain_schedule=schedule, k_max=(10.0, 5.0))
+        if action_mode == "gains_damper_residual":  # a residual on the damper tracker
+            kwargs.update(residual_on="fosmc_lqr_damper", residual_scale=1.0)
     seed = 17
     if horizon is None:
         venv = gym.make_vec(ENV_ID, num_envs=num_envs, num_threads=2, **kwargs)
