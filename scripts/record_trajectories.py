@@ -50,7 +50,14 @@ CONFIGS: dict[str, tuple[int, int, dict, str | None]] = {
     "ctrl_fosmc_gain_n64": (64, 1, dict(ROUGH, action_mode="gain", max_episode_steps=110), "fosmc"),
     "ctrl_rbf_fosmc_n37": (37, 2, dict(ROUGH, max_episode_steps=140), "rbf_fosmc"),
     "ctrl_lqr_random_n37": (37, 2, dict(randomisation=DR, max_episode_steps=45), "lqr"),
-}
+    "ctrl_tracker_gd_n37": (37, 2, dict(ROUGH, action_mode="gain", gain_schedule="gains_damper",
+                                        max_episode_steps=60), "fosmc_lqr_damper"),
+    "ctrl_gains_damper_n37": (37, 2, dict(ROUGH, action_mode="gain", gain_schedule="gains_damper",
+                                          max_episode_steps=60), "rbf_fosmc"),
+    "residual_tracker_fa_n37": (37, 2, dict(ROUGH, action_mode="gain", gain_schedule="gains_damper",
+                                            faults=hg.FaultSampler(severity=0.8), max_episode_steps=60,
+                                            residual_on="fosmc_lqr_fault_aware_damper"), None),
+}  # fmt: skip
 
 
 def record(n: int, threads: int, kwargs: dict, controller: str | None) -> dict[str, np.ndarray]:
@@ -58,7 +65,7 @@ def record(n: int, threads: int, kwargs: dict, controller: str | None) -> dict[s
     policy = hg.ReferencePolicy(env, controller) if controller else None
     obs, info = env.reset(seed=11)
     rows: dict[str, list[np.ndarray]] = {"obs0": [obs]}
-    actions = np.random.default_rng(3).uniform(-1.2, 1.2, size=(STEPS, n, 2))
+    actions = np.random.default_rng(3).uniform(-1.2, 1.2, size=(STEPS, *env.action_space.shape))
     for k in range(STEPS):
         a = policy.predict()[0] if policy else actions[k]
         obs, rew, term, trunc, info = env.step(a)

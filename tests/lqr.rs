@@ -294,8 +294,7 @@ fn damper_tracker_commands_the_nearest_force_to_lqr() {
     for _ in 0..400 {
         let u = tracker.command(&c);
         let target = lqr.command(&c);
-        let free = law.demand_with(&c, config.sliding.gain, [0.0; 2]);
-        let d = SlidingModeLaw::damper_forces(&c);
+        let (free, d) = law.demand_undamped(&c, config.sliding.gain);
         let w = tracker.damper_weights().unwrap();
         for i in 0..2 {
             assert!((0.0..=1.0).contains(&w[i]), "{w:?}");

@@ -472,9 +472,8 @@ impl Controller for DamperTracksLqr {
 
     fn command(&mut self, car: &Car) -> [f64; 2] {
         let gains = self.law.params().gain;
-        let free = self.law.demand_with(car, gains, [0.0; 2]);
+        let (free, damper) = self.law.demand_undamped(car, gains);
         let target = self.lqr.command(car);
-        let damper = SlidingModeLaw::damper_forces(car);
         for i in 0..2 {
             let c = (free[i] - target[i]) / damper[i];
             // No damper force (at rest): the weight cannot move the force; keep the last one.

@@ -253,6 +253,29 @@ impl SlidingModeLaw {
     /// tuning's: what a scheduler of the damper weight drives.
     #[inline]
     pub fn demand_with(&mut self, car: &Car, gains: [f64; 2], damper_cancel: [f64; 2]) -> [f64; 2] {
+        let (accel, springs, dampers) = self.step(car, gains);
+        // The part of the passive forces the equivalent control cancels: the springs, and the
+        // given fraction of each corner's damper.
+        let c = damper_cancel.map(|v| v.clamp(0.0, 1.0));
+        let passive = [springs[0] + c[0] * dampers[0], springs[1] + c[1] * dampers[1]];
+        self.corner_demand(car, accel, passive)
+    }
+
+    /// One call of the law that leaves the dampers in the plant (damper weight 0), and the
+    /// passive dampers' forces `D` per corner (N) at the car's last outputs: with the decoupled
+    /// split the demand at weights `c` is `F(0) − c · D` (what [`SlidingModeLaw::demand_with`]
+    /// returns; [`ForceSplit::HeaveOnly`] mixes the corners). Advances the law as `demand_with`
+    /// does.
+    #[inline]
+    pub fn demand_undamped(&mut self, car: &Car, gains: [f64; 2]) -> ([f64; 2], [f64; 2]) {
+        let (accel, springs, dampers) = self.step(car, gains);
+        (self.corner_demand(car, accel, springs), dampers)
+    }
+
+    /// Advance the reference and the surfaces one call: the body accelerations (heave, pitch)
+    /// the law asks for, and the passive springs' and dampers' forces per corner (N).
+    #[inline]
+    fn step(&mut self, car: &Car, gains: [f64; 2]) -> ([f64; 2], [f64; 2], [f64; 2]) {
         if !self.started {
             self.reference.reset(car);
         }
@@ -273,20 +296,23 @@ impl SlidingModeLaw {
             self.sliding[i + 2] = s_dot;
         }
         self.started = true;
-        // The part of the passive forces the equivalent control cancels: the springs, and the
-        // given fraction of each corner's damper.
         let springs = plant::passive_force(p, out.deflection, [0.0; 2]);
         let full = plant::passive_force(p, out.deflection, out.deflection_rate);
-        let c = damper_cancel.map(|v| v.clamp(0.0, 1.0));
-        let passive =
-            [springs[0] + c[0] * (full[0] - springs[0]), springs[1] + c[1] * (full[1] - springs[1])];
-        let l = p.a + p.b;
+        (accel, springs, [full[0] - springs[0], full[1] - springs[1]])
+    }
+
+    /// The corner forces (N) that give the body accelerations `accel` against the passive
+    /// forces `passive` the equivalent control cancels, split as the tuning says.
+    #[inline]
+    fn corner_demand(&self, car: &Car, accel: [f64; 2], passive: [f64; 2]) -> [f64; 2] {
+        let p = car.params();
         match self.params.split {
             ForceSplit::Decoupled => {
                 let f = plant::corner_forces(p, p.body_mass * accel[0], p.pitch_inertia * accel[1]);
                 [f[0] - passive[0], f[1] - passive[1]]
             }
             ForceSplit::HeaveOnly => {
+                let l = p.a + p.b;
                 let total = p.body_mass * accel[0] - passive[0] - passive[1];
                 [p.b / l * total, p.a / l * total]
             }
@@ -316,16 +342,6 @@ impl SlidingModeLaw {
         self.sliding = s.sliding;
         self.started = s.started;
         Ok(())
-    }
-
-    /// The passive dampers' forces per corner (N, front and rear) at the car's last outputs:
-    /// what a damper weight `c` takes off the law's force, `F(c) = F(0) − c · damper_forces`
-    /// (the decoupled split; [`ForceSplit::HeaveOnly`] mixes the corners).
-    pub fn damper_forces(car: &Car) -> [f64; 2] {
-        let (p, out) = (car.params(), &car.last().outputs);
-        let springs = plant::passive_force(p, out.deflection, [0.0; 2]);
-        let full = plant::passive_force(p, out.deflection, out.deflection_rate);
-        [full[0] - springs[0], full[1] - springs[1]]
     }
 
     /// `[S_heave, S_pitch, Ṡ_heave, Ṡ_pitch]` at the last call (Ṡ by finite difference).

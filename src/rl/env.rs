@@ -19,9 +19,9 @@
 //! - residual (force mode with `residual_on = Some(controller)`): the forces of that reference
 //!   controller (run inside the env every control period, e.g. `lqr` designed on this env's
 //!   reward) plus `a · residual_scale · force_limit`; `a = 0` reproduces the controller exactly.
-//!   In gain mode the base is a scheduler of the env's law (`smc`, `fosmc`, `rbf_fosmc`,
-//!   `fosmc_lqr_damper`) and the applied action is its action ([`gain_actions`]) plus
-//!   `a · residual_scale`, clipped to [-1, 1].
+//!   In gain mode the base is a scheduler of the env's law ([`EnvConfig::check_gain_scheduler`])
+//!   and the applied action is its action ([`gain_actions`]) plus `a · residual_scale`, clipped
+//!   to [-1, 1].
 //!
 //! # Observation (f32, each entry divided by its scale, non-finite → 0, clipped to ±[`OBS_CLIP`])
 //! | index | quantity | unit | scale |
