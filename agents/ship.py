@@ -21,6 +21,7 @@ import numpy as np
 
 import halfcar_gym as hg  # noqa: F401  (registers the envs)
 from halfcar_gym import agents
+from halfcar_gym.training import BEST_MODEL, BEST_VECNORMALIZE
 
 DATA = Path(agents.__file__).resolve().parent / "data"
 FILES = ("model.zip", "vecnormalize.pkl", "meta.json", "evaluations.npz")
@@ -38,8 +39,8 @@ def main() -> None:
         "on the training run's evaluation cars, RL Zoo's --load-best) instead of the last",
     )
     args = ap.parse_args()
-    model = args.run / ("best_model.zip" if args.best else "model.zip")
-    norm = args.run / ("best_vecnormalize.pkl" if args.best else "vecnormalize.pkl")
+    model = args.run / (BEST_MODEL if args.best else "model.zip")
+    norm = args.run / (BEST_VECNORMALIZE if args.best else "vecnormalize.pkl")
     agent = agents.load(model)
     size = model.stat().st_size
     if size > args.max_kib * 1024:
@@ -59,7 +60,7 @@ def main() -> None:
     if args.best:
         # The card and the loader read which model this is from the record.
         meta = json.loads((args.run / "meta.json").read_text())
-        meta["shipped_model"] = "best_model.zip"
+        meta["shipped_model"] = BEST_MODEL
         (dest / "meta.json").write_text(json.dumps(meta, indent=2) + "\n")
     which = f"best at {agent.meta['best_model']['timesteps']} steps of " if args.best else ""
     print(f"shipped {args.name}: {size // 1024} KiB model, {which}{agent.meta['timesteps']} steps, "

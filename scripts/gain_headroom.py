@@ -29,6 +29,7 @@ from halfcar_gym import gain_constants as gc
 from halfcar_gym import gain_search as gs
 from halfcar_gym import scenarios as _scenarios
 from halfcar_gym.agents import load as load_agent
+from halfcar_gym.benchmark.entries import GAIN_CONTROLLERS
 from halfcar_gym.policies import ConstantGainPolicy, RbfGainScheduler, ReferencePolicy
 
 SUITES = ("paper-healthy", "paper-fault", "random-faults")
@@ -140,11 +141,11 @@ def main() -> None:
             f"constant, clairvoyant per scenario ({schedule}, in-sample bound)",
             lambda s, clair=clair, schedule=schedule: per_scenario_costs(clair[s], J[s], schedule),
         )
-    tracker = {"gain_schedule": "gains_damper"}
     for name, target in (("fosmc_lqr_damper", "lqr"), ("fosmc_lqr_fault_aware_damper", "lqr_fault_aware")):
+        schedule = {"gain_schedule": GAIN_CONTROLLERS[name]}
         add(
             f"{name} (gains_damper tracking {target}, privileged)",
-            lambda s, n=name: costs(lambda env: ReferencePolicy(env, n), J[s], "gain", tracker),
+            lambda s, n=name, kw=schedule: costs(lambda env: ReferencePolicy(env, n), J[s], "gain", kw),
         )
     for name in [a for a in args.agents.split(",") if a]:
         try:

@@ -26,6 +26,7 @@ from halfcar_gym import _registration
 from halfcar_gym import evaluate as ev
 from halfcar_gym import gain_constants as gc
 from halfcar_gym import scenarios as _scenarios
+from halfcar_gym.benchmark.entries import GAIN_CONTROLLERS
 from halfcar_gym.gain_open_loop import open_loop_bound
 from halfcar_gym.policies import RbfGainScheduler, ReferencePolicy
 
@@ -35,8 +36,8 @@ REWARD = {"reward_weights": _registration.BENCHMARK_KWARGS["reward_weights"]}
 
 def reference_costs(name: str, sc, seeds: list[int], mode: str, duration: float) -> np.ndarray:
     over = {**REWARD, "action_mode": mode}
-    if name.startswith("fosmc_lqr_"):
-        over["gain_schedule"] = "gains_damper"
+    if name in GAIN_CONTROLLERS:
+        over["gain_schedule"] = GAIN_CONTROLLERS[name]
     eid = _registration.BENCHMARK_GAIN_ENV_ID if mode == "gain" else _registration.BENCHMARK_ENV_ID
     if name == "rbf_gain":
         policy = lambda env: RbfGainScheduler(env)  # noqa: E731 - a factory env -> policy

@@ -302,8 +302,9 @@ def _fixed_seed_env_class():
     return FixedSeedVecEnv
 
 
-#: The evaluation callback's best model (RL Zoo's name) and the observation statistics it goes
-#: with, saved beside ``model.zip`` whenever an evaluation beats every earlier one.
+#: The evaluation callback's best model (the name SB3's EvalCallback and RL Zoo give it) and the
+#: observation statistics it goes with, saved beside ``model.zip`` whenever an evaluation beats
+#: every earlier one.
 BEST_MODEL = "best_model.zip"
 BEST_VECNORMALIZE = "best_vecnormalize.pkl"
 

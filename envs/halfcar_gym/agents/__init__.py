@@ -204,9 +204,11 @@ class Agent:
                 )
             meta = _read_meta(meta_path)
             # A saved model other than the last goes with the statistics saved beside it.
+            from ..training import BEST_MODEL, BEST_VECNORMALIZE
+
             norm_path, name = run / "vecnormalize.pkl", run.name
-            if model_path.name == "best_model.zip":
-                norm_path, name = run / "best_vecnormalize.pkl", f"{run.name}-best"
+            if model_path.name == BEST_MODEL:
+                norm_path, name = run / BEST_VECNORMALIZE, f"{run.name}-best"
             elif step:
                 norm_path = model_path.parent / f"model_vecnormalize_{step[1]}_steps.pkl"
                 name = f"{run.name}-{step[1]}"
