@@ -97,9 +97,21 @@ fn defaults_are_the_env_reward_weights_and_are_validated() {
         (LqrParams { effort: 0.0, ..LqrParams::default() }, "lqr_weight_effort"),
         (LqrParams { tire_load: -1.0, ..LqrParams::default() }, "lqr_weight_tire_load"),
         (LqrParams { speed_mps: f64::NAN, ..LqrParams::default() }, "lqr_speed_mps"),
+        (LqrParams { effort_scale: 0.0, ..LqrParams::default() }, "lqr_effort_scale"),
+        (LqrParams { effort_scale: f64::INFINITY, ..LqrParams::default() }, "lqr_effort_scale"),
     ] {
         assert!(matches!(bad.validate(), Err(Error::OutOfRange { field: f, .. }) if f == field));
     }
+}
+
+/// The effort scale survives the env's reward weights and multiplies only the design's effort.
+#[test]
+fn effort_scale_survives_the_env_reward_and_scales_the_design_effort() {
+    let w = RewardWeights { effort: 0.02, body_acc: 3.0, ..RewardWeights::default() };
+    let cautious = LqrParams { effort_scale: 50.0, ..LqrParams::default() }.with_reward(&w);
+    assert_eq!((cautious.effort_scale, cautious.effort, cautious.body_acc), (50.0, 0.02, 3.0));
+    let d = cautious.design_weights();
+    assert_eq!(d, [3.0, w.pitch_acc, w.deflection, w.deflection, w.tire_load, w.tire_load, 1.0, 1.0]);
 }
 
 fn car(params: Params, speed: f64, seed: u64) -> Car {

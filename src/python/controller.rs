@@ -15,7 +15,7 @@ use crate::control::{ControllerConfig, ControllerKind};
 use crate::error::Error;
 
 /// Numeric keys of `controller_params`.
-const KEYS: [&str; 30] = [
+const KEYS: [&str; 31] = [
     "alpha",
     "lambda",
     "epsilon",
@@ -44,6 +44,7 @@ const KEYS: [&str; 30] = [
     "lqr_weight_deflection",
     "lqr_weight_tire_load",
     "lqr_weight_effort",
+    "lqr_effort_scale",
     "lqr_preview_s",
     "lqg_sensor_noise",
 ];
@@ -79,6 +80,7 @@ fn slot<'a>(c: &'a mut ControllerConfig, key: &str) -> Option<&'a mut f64> {
         "lqr_weight_deflection" => &mut l.deflection,
         "lqr_weight_tire_load" => &mut l.tire_load,
         "lqr_weight_effort" => &mut l.effort,
+        "lqr_effort_scale" => &mut l.effort_scale,
         "lqr_preview_s" => &mut l.preview_s,
         "lqg_sensor_noise" => &mut l.sensor_noise,
         _ => return None,

@@ -1,7 +1,7 @@
 //! Snapshots: the whole state of a batch of cars as bytes, so that a restored copy continues
 //! bit for bit like the original (pickle, `copy.deepcopy`, `get_state`/`set_state` in Python).
 //!
-//! # Format (version [`FORMAT_VERSION`] = 6)
+//! # Format (version [`FORMAT_VERSION`] = 7)
 //! ```text
 //! MAGIC (8 bytes) | FORMAT_VERSION (u32, little-endian) | postcard((written_by, kind)) | postcard(body) | CRC-32 (u32, little-endian)
 //! ```
@@ -25,8 +25,8 @@
 //! [`FORMAT_VERSION`] changes whenever the layout or the meaning of any component changes; a
 //! snapshot of another version is refused with an error that names both versions. Versions 1-4
 //! were the hand-written `Reader`/`Writer` format of earlier releases; version 5 was this layout
-//! before a residual base could schedule gain mode (its last action is four values now); none
-//! is read.
+//! before a residual base could schedule gain mode (its last action is four values now), and
+//! version 6 before the LQR designs' effort scale (`lqr_effort_scale`); none is read.
 mod config;
 
 pub use config::{config_differences, config_fingerprint};
@@ -39,7 +39,7 @@ use crate::error::{Error, Result};
 /// First bytes of every snapshot.
 pub const MAGIC: [u8; 8] = *b"HALFCAR\x01";
 /// Version of the snapshot format this release reads and writes.
-pub const FORMAT_VERSION: u32 = 6;
+pub const FORMAT_VERSION: u32 = 7;
 /// Bytes of the magic and the version.
 const PREFIX_BYTES: usize = MAGIC.len() + 4;
 /// Bytes of the checksum trailer.

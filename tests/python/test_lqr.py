@@ -136,6 +136,7 @@ def test_defaults_are_the_env_reward_weights():
     assert d == {
         "lqr_speed_mps": pytest.approx(60 / 3.6),
         **{f"lqr_weight_{k}": v for k, v in WEIGHTS.items()},
+        "lqr_effort_scale": 1.0,
     }
 
 

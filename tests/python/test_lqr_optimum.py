@@ -88,8 +88,12 @@ def run_cost(policy_of, cars, seed, params=None, env_kwargs=None, steps=None, wa
     return total / (steps - warmup)
 
 
-def reference(name):
-    return lambda env: hg.ReferencePolicy(env, name)
+def reference(name, params=None):
+    return lambda env: hg.ReferencePolicy(env, name, params)
+
+
+#: A cautious optimum: the design's effort weight 1000 × the reward's (`lqr_effort_scale`).
+CAUTIOUS = {"lqr_effort_scale": 1000.0}
 
 
 def test_closed_loop_cost_is_the_riccati_prediction_on_the_linear_plant():
@@ -124,6 +128,7 @@ def linear_costs():
         "fosmc_lqr_fault_aware_damper",
     ):
         costs[name] = run_cost(reference(name), cars=12, seed=7100, params=LINEAR)
+    costs["lqr (cautious)"] = run_cost(reference("lqr", CAUTIOUS), cars=12, seed=7100, params=LINEAR)
     for name in agents.list():
         agent = agents.load(name)
         if agent.env_kwargs.get("action_mode") != "force":
@@ -173,6 +178,36 @@ def test_preview_and_fault_knowledge_only_help():
     aware = run_cost(reference("lqr_fault_aware"), 24, 7300, env_kwargs=faults)
     assert (aware - healthy).mean() < 0
     assert (aware <= healthy + 1e-3).mean() > 0.8
+
+
+def test_effort_scale_weighs_the_designs_effort_only():
+    """`lqr_effort_scale` k designs as if the effort weight were k times larger, whatever weights
+    the env's reward gives the controller: the same gains as `lqr_weight_effort` × k, less force
+    in the env, and (the reward unchanged) a higher cost than the optimum's."""
+    scaled = _core.lqr_design(0.01, controller_params={**BENCH_WEIGHTS, "lqr_effort_scale": 10.0})
+    heavier = {**BENCH_WEIGHTS, "lqr_weight_effort": 10.0 * BENCH_WEIGHTS["lqr_weight_effort"]}
+    weighted = _core.lqr_design(0.01, controller_params=heavier)
+    plain = _core.lqr_design(0.01, controller_params=BENCH_WEIGHTS)
+    for key in ("kx", "kr", "kb"):
+        np.testing.assert_allclose(scaled[key], weighted[key], rtol=1e-12, atol=1e-12)
+    assert np.abs(scaled["kx"]).sum() < np.abs(plain["kx"]).sum()
+    env = gym.make_vec(BENCHMARK_ENV_ID, num_envs=4, vectorization_mode="vector_entry_point")
+    rms = {}
+    for label, params in (("optimum", None), ("cautious", CAUTIOUS)):
+        env.reset(seed=7400)
+        policy = hg.ReferencePolicy(env, "lqr_fault_aware", params)
+        forces = []
+        for _ in range(200):
+            actions, _ = policy.predict(None)
+            forces.append(env.step(actions)[4]["force"])
+        rms[label] = float(np.sqrt(np.mean(np.square(forces))))
+    assert rms["cautious"] < 0.85 * rms["optimum"], rms
+    assert hg.controller_defaults("lqr")["lqr_effort_scale"] == 1.0
+    for bad in (0.0, -1.0, float("nan")):
+        with pytest.raises(ValueError, match="lqr_effort_scale"):
+            hg.simulate("lqr", duration=0.1, controller_params={"lqr_effort_scale": bad})
+        with pytest.raises(ValueError, match="lqr_effort_scale"):
+            hg.ReferencePolicy(env, "lqr", {"lqr_effort_scale": bad})
 
 
 def test_lqr_family_names_and_bad_input():

@@ -110,8 +110,7 @@ fn continuous(p: &Params, w: &LqrParams) -> (DMatrix<f64>, DMatrix<f64>, DMatrix
     for i in 0..2 {
         cd[(6 + i, N + i)] = 1.0 / fl;
     }
-    let weights =
-        [w.body_acc, w.pitch_acc, w.deflection, w.deflection, w.tire_load, w.tire_load, w.effort, w.effort];
+    let weights = w.design_weights();
     let wcd = DMatrix::from_fn(8, N + 2, |i, j| weights[i] * cd[(i, j)]);
     let qc = cd.transpose() * wcd;
     (az, bz, qc)

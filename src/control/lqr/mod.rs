@@ -88,6 +88,10 @@ pub struct LqrParams {
     pub preview_s: f64,
     /// `lqg`'s sensor noise, a fraction of each observation's scale (> 0).
     pub sensor_noise: f64,
+    /// Factor (> 0) on `effort` in the design only: above 1 a more cautious controller, which
+    /// commands less force than the optimum of its weights. It survives [`Self::with_reward`], so
+    /// a controller in an env can be designed for a heavier effort than the env's reward has.
+    pub effort_scale: f64,
 }
 
 impl Default for LqrParams {
@@ -108,17 +112,29 @@ impl LqrParams {
             effort: w.effort,
             preview_s: 0.0,
             sensor_noise: crate::control::lqg::DEFAULT_SENSOR_NOISE,
+            effort_scale: 1.0,
         }
     }
 
-    /// These parameters with the cost weights of the env reward `w` (speed and preview unchanged).
+    /// These parameters with the cost weights of the env reward `w` (speed, preview, sensor noise
+    /// and effort scale unchanged).
     pub fn with_reward(self, w: &RewardWeights) -> Self {
         LqrParams {
             speed_mps: self.speed_mps,
             preview_s: self.preview_s,
             sensor_noise: self.sensor_noise,
+            effort_scale: self.effort_scale,
             ..LqrParams::from_reward(w)
         }
+    }
+
+    /// The stage-cost weights of a design, in the order of the cost outputs: body and pitch
+    /// acceleration, front and rear deflection, front and rear tire load, front and rear effort
+    /// (`effort · effort_scale`).
+    pub fn design_weights(&self) -> [f64; 8] {
+        let e = self.effort * self.effort_scale;
+        let (d, t) = (self.deflection, self.tire_load);
+        [self.body_acc, self.pitch_acc, d, d, t, t, e, e]
     }
 
     /// Check every field: speed > 0, weights ≥ 0, effort > 0 (so that `R` is invertible),
@@ -130,6 +146,7 @@ impl LqrParams {
         non_negative("lqr_weight_deflection", self.deflection)?;
         non_negative("lqr_weight_tire_load", self.tire_load)?;
         positive("lqr_weight_effort", self.effort)?;
+        positive("lqr_effort_scale", self.effort_scale)?;
         positive("lqg_sensor_noise", self.sensor_noise)?;
         if !(self.preview_s.is_finite() && (0.0..=MAX_PREVIEW_S).contains(&self.preview_s)) {
             return Err(Error::range("lqr_preview_s", self.preview_s, format!("[0, {MAX_PREVIEW_S}] s")));

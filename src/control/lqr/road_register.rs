@@ -291,8 +291,7 @@ fn lift(spec: &RegisterSpec) -> Period {
     }
     let (tl, load, fl, h) = (p.travel_limit, p.static_tire_load(), p.force_limit, spec.dt);
     let w = &spec.weights;
-    let weights =
-        [w.body_acc, w.pitch_acc, w.deflection, w.deflection, w.tire_load, w.tire_load, w.effort, w.effort];
+    let weights = w.design_weights();
     let kt = [p.kt_front, p.kt_rear];
     let ct = [p.ct_front, p.ct_rear];
     let arm = [-p.a, p.b];
