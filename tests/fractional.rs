@@ -289,6 +289,36 @@ fn gl_caputo_differs_from_riemann_liouville_by_the_initial_value_term() {
     assert!((rl[steps] - exact).abs() / exact < 1e-3, "{} vs {exact}", rl[steps]);
 }
 
+/// `f32` storage of the samples: within its rounding bound of the `f64` operator
+/// (`2⁻²⁴ Σ|wⱼ| max|x| h^{−α}`), the Caputo form of a constant still 0 to rounding (its first
+/// sample is taken as stored), and a snapshot continues bit for bit.
+#[test]
+fn gl_f32_storage_stays_within_its_rounding_bound() {
+    for (alpha, caputo) in [(0.5, true), (0.5, false), (-0.5, true), (0.8, false)] {
+        let config = GlConfig::new(alpha, 0.01).with_memory(100).with_caputo(caputo);
+        let (mut exact, mut stored) =
+            (GrunwaldLetnikov::new(&config).unwrap(), GrunwaldLetnikov::<f32>::build(&config).unwrap());
+        let bound = 2f64.powi(-24)
+            * stored.weights().iter().map(|w| w.abs()).sum::<f64>()
+            * 2.5
+            * 0.01f64.powf(-alpha);
+        let mut worst = 0.0f64;
+        for k in 0..400 {
+            let x = 1.3 * (0.21 * k as f64).sin() + 1.1;
+            let (a, b) = (exact.step(x), stored.step(x));
+            worst = worst.max((a - b).abs());
+            assert!((a - b).abs() <= bound * 1.01, "α {alpha} k {k}: {a} vs {b} (bound {bound})");
+        }
+        assert!(worst > 0.0, "f32 storage should round somewhere");
+        let snap = stored.snapshot().clone();
+        let mut copy = GrunwaldLetnikov::<f32>::build(&config).unwrap();
+        copy.restore(snap).unwrap();
+        assert!((0..50).all(|k| copy.step(k as f64 * 0.1) == stored.step(k as f64 * 0.1)));
+    }
+    let mut constant = GrunwaldLetnikov::<f32>::build(&GlConfig::new(0.5, 0.01).with_memory(100)).unwrap();
+    assert!((0..300).all(|_| constant.step(0.1).abs() < 1e-12));
+}
+
 #[test]
 fn gl_step_does_not_allocate() {
     let mut op = GrunwaldLetnikov::new(&GlConfig::new(0.5, 1e-3).with_memory(512)).unwrap();

@@ -103,9 +103,10 @@ impl SlidingParams {
     }
 }
 
-/// Fractional operator of order α at the control period, or the identity for α = 0.
+/// Fractional operator of order α at the control period, or the identity for α = 0. Its past
+/// samples are stored as `f32` (half the memory a batch streams per period; docs/controller.md).
 #[derive(Debug, Clone)]
-struct Operator(Option<GrunwaldLetnikov>);
+struct Operator(Option<GrunwaldLetnikov<f32>>);
 
 impl Operator {
     fn new(alpha: f64, dt: f64, memory_s: f64) -> Result<Self> {
@@ -113,7 +114,7 @@ impl Operator {
             return Ok(Operator(None));
         }
         let samples = ((memory_s / dt).round() as usize).max(1);
-        Ok(Operator(Some(GrunwaldLetnikov::new(&GlConfig::new(alpha, dt).with_memory(samples))?)))
+        Ok(Operator(Some(GrunwaldLetnikov::build(&GlConfig::new(alpha, dt).with_memory(samples))?)))
     }
 
     #[inline]
@@ -137,11 +138,11 @@ impl Operator {
         }
     }
 
-    fn snapshot(&self) -> Option<GlSnapshot<'_>> {
+    fn snapshot(&self) -> Option<GlSnapshot<'_, f32>> {
         self.0.as_ref().map(GrunwaldLetnikov::snapshot)
     }
 
-    fn restore(&mut self, s: Option<GlSnapshot<'_>>) -> Result<()> {
+    fn restore(&mut self, s: Option<GlSnapshot<'_, f32>>) -> Result<()> {
         match (&mut self.0, s) {
             (Some(op), Some(s)) => op.restore(s),
             (None, None) => Ok(()),
@@ -159,8 +160,8 @@ pub struct LawSnapshot<'a> {
     /// The skyhook reference's `[r_heave, r_pitch, v_heave, v_pitch]`.
     reference: [f64; 4],
     /// The memories of `D^α` and `I^α` per surface (`None` for α = 0).
-    derivative: [Option<GlSnapshot<'a>>; 2],
-    integral: [Option<GlSnapshot<'a>>; 2],
+    derivative: [Option<GlSnapshot<'a, f32>>; 2],
+    integral: [Option<GlSnapshot<'a, f32>>; 2],
     sliding: [f64; 4],
     started: bool,
 }

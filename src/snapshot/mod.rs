@@ -26,7 +26,8 @@
 //! snapshot of another version is refused with an error that names both versions. Versions 1-4
 //! were the hand-written `Reader`/`Writer` format of earlier releases; version 5 was this layout
 //! before a residual base could schedule gain mode (its last action is four values now), and
-//! version 6 before the LQR designs' effort scale (`lqr_effort_scale`); none is read.
+//! version 6 before the LQR designs' effort scale (`lqr_effort_scale`) and the sliding law's
+//! `f32` fractional memory; none is read.
 mod config;
 
 pub use config::{config_differences, config_fingerprint};

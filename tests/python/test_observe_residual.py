@@ -96,8 +96,9 @@ def test_gain_mode_residual_zero_reproduces_the_scheduler(base):
         o_res, r_res, *_, i_res = res.step(np.zeros((3, 4), dtype=np.float32))
         act, _ = policy.predict(None)
         _, r_ref, *_, i_ref = ref.step(act)
-        # The observed base action is the scheduler's (the policy's passes through float32).
-        np.testing.assert_allclose(o_res[:, -4:], act, rtol=0, atol=1e-6)
+        # The observed base action is the scheduler's (the policy's passes through float32, and
+        # the law's f32 memory rounds the two runs' nearly equal surfaces apart by up to an ulp).
+        np.testing.assert_allclose(o_res[:, -4:], act, rtol=0, atol=1e-5)
     np.testing.assert_allclose(i_res["state"], i_ref["state"], rtol=0, atol=1e-7)
     np.testing.assert_allclose(r_res, r_ref, rtol=1e-5)
     assert res.unwrapped._engine.obs_names[-4:] == [
