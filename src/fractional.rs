@@ -63,17 +63,10 @@ impl Sample for f32 {
 }
 
 /// Dot product with eight partial sums (independent chains the compiler can vectorise without
-/// reassociating floating-point sums). On an x86-64 CPU with AVX2 the same code runs compiled for
-/// AVX2 (the eight sums in two 256-bit registers instead of four 128-bit ones); Rust never
-/// contracts `a·b + c` into an FMA, so the values are the same bits.
+/// reassociating floating-point sums). (A copy compiled for AVX2 and chosen at run time measured
+/// no faster in gain mode and moved the rest of the crate's code: docs/performance.md.)
 #[inline]
 fn dot<S: Sample>(a: &[f64], b: &[S]) -> f64 {
-    dot_body(a, b)
-}
-
-/// The body of [`dot`].
-#[inline(always)]
-fn dot_body<S: Sample>(a: &[f64], b: &[S]) -> f64 {
     let n = a.len().min(b.len());
     let (a, b) = (&a[..n], &b[..n]);
     let mut acc = [0.0; 8];
