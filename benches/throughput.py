@@ -15,8 +15,10 @@ One env-step = one car advanced by one control period (10 ms = 10 RK4 plant step
 * ``sb3``: ``halfcar_gym.sb3.to_sb3(make_vec(N))``, ``step_async`` + ``step_wait``.
 
 Run: ``.venv/bin/python benches/throughput.py [--seconds 0.5] [--rounds 3] [--sizes 1 16 256 4096]
-[--clock cpu] [--plot docs/throughput.png] [--write docs/performance.md]``. Each figure is the median
-of the rounds; rounds alternate over all variants so that drifts of the machine hit them alike.
+[--clock cpu] [--stat best] [--only force,gain] [--plot docs/throughput.png] [--write docs/performance.md]``.
+Each figure is the median (``--stat best``: the best) of the rounds; rounds alternate over all
+variants so that drifts of the machine hit them alike. To compare two builds, run the command
+with each (``PYTHONPATH`` pointing at the other checkout's ``envs``), alternating.
 ``--clock cpu`` times the process's CPU time (every thread) instead of the wall clock: on a machine
 shared with other jobs it leaves out the time the process waited for a core (the ``2thr`` variant
 then reports env-steps per CPU-second of both threads, not per second).
@@ -212,6 +214,13 @@ def main() -> None:
     )
     parser.add_argument("--seconds", type=float, default=0.5, help="time per measurement, s")
     parser.add_argument("--rounds", type=int, default=3, help="alternating rounds (median kept)")
+    parser.add_argument(
+        "--stat",
+        choices=["median", "best"],
+        default="median",
+        help="keep the median of the rounds, or the best (for A/B runs on a noisy machine)",
+    )
+    parser.add_argument("--only", default=None, help="comma-separated variants to measure (default all)")
     parser.add_argument("--sizes", type=int, nargs="+", default=[1, 16, 256, 1024, 4096])
     parser.add_argument(
         "--clock",
@@ -227,17 +236,25 @@ def main() -> None:
     results: dict[int, dict[str, float]] = {}
     for n in args.sizes:
         fns = variants(n, cores)
+        if args.only:
+            wanted = [v.strip() for v in args.only.split(",") if v.strip()]
+            unknown = [v for v in wanted if v not in fns]
+            if unknown:
+                parser.error(f"--only: unknown variants {unknown}; allowed: {', '.join(fns)}")
+            fns = {k: fns[k] for k in wanted}
         samples: dict[str, list[float]] = {k: [] for k in fns}
         for _ in range(args.rounds):
             for name, fn in fns.items():
                 samples[name].append(rate(fn, n, args.seconds, clock))
-        results[n] = {k: statistics.median(v) for k, v in samples.items()}
+        keep = statistics.median if args.stat == "median" else max
+        results[n] = {k: keep(v) for k, v in samples.items()}
         print(f"N={n}: " + ", ".join(f"{k} {v:,.0f}" for k, v in results[n].items()), flush=True)
     names = list(dict.fromkeys(k for r in results.values() for k in r))
     cpu = cpu_model()
     per = "CPU-second" if args.clock == "cpu" else "s"
     load = f", load average {os.getloadavg()[0]:.1f}" if hasattr(os, "getloadavg") else ""
-    header = f"# {cpu}, {cores} cores{load}, env-steps/{per} (median of {args.rounds} alternating rounds)"
+    kept = f"{args.stat} of {args.rounds} alternating rounds"
+    header = f"# {cpu}, {cores} cores{load}, env-steps/{per} ({kept})"
     lines = [header, "", "| variant | " + " | ".join(f"N = {n}" for n in results) + " |"]
     lines.append("|---|" + "---:|" * len(results))
     for k in names:
@@ -257,6 +274,9 @@ def main() -> None:
 
     lines.append(f"| force / numpy | {ratio('force', 'numpy')} |")
     lines.append(f"| gain / force | {ratio('gain', 'force')} |")
+    for k in names:
+        if k.startswith("ctrl:"):
+            lines.append(f"| {k} / force | {ratio(k, 'force')} |")
     if cores > 1:
         lines.append(f"| {cores} threads / 1 | {ratio(f'force {cores}thr', 'force')} |")
     lines.append(f"| sb3 / force | {ratio('sb3', 'force')} |")
