@@ -272,16 +272,15 @@ def main() -> None:
             cells.append(f"{r[num] / r[den]:.2f}×" if num in r and den in r else "–")
         return " | ".join(cells)
 
-    lines.append(f"| force / numpy | {ratio('force', 'numpy')} |")
-    lines.append(f"| gain / force | {ratio('gain', 'force')} |")
-    for k in names:
-        if k.startswith("ctrl:"):
-            lines.append(f"| {k} / force | {ratio(k, 'force')} |")
+    rows = [("force / numpy", "force", "numpy"), ("gain / force", "gain", "force")]
+    rows += [(f"{k} / force", k, "force") for k in names if k.startswith("ctrl:")]
     if cores > 1:
-        lines.append(f"| {cores} threads / 1 | {ratio(f'force {cores}thr', 'force')} |")
-    lines.append(f"| sb3 / force | {ratio('sb3', 'force')} |")
-    lines.append(f"| force / sync | {ratio('force', 'sync')} |")
-    lines.append(f"| force / core (Python wrapper) | {ratio('force', 'core')} |")
+        rows.append((f"{cores} threads / 1", f"force {cores}thr", "force"))
+    rows += [("sb3 / force", "sb3", "force"), ("force / sync", "force", "sync")]
+    rows.append(("force / core (Python wrapper)", "force", "core"))
+    for label, num, den in rows:
+        if any(num in r and den in r for r in results.values()):  # rows of measured variants only
+            lines.append(f"| {label} | {ratio(num, den)} |")
     table = "\n".join(lines)
     print()
     print(table)
