@@ -210,6 +210,20 @@ def test_effort_scale_weighs_the_designs_effort_only():
             hg.ReferencePolicy(env, "lqr", {"lqr_effort_scale": bad})
 
 
+def test_a_cautious_optimum_pays_less_on_stuck_actuators_and_more_elsewhere():
+    """The frontier of scripts/stuck_tradeoff.py on 192 cars: the fault-aware optimum designed
+    for 3000 × the effort weight commands less force, so a stuck actuator freezes at less and the
+    car pays less (paired, both actuators stuck), while healthy it pays more than the optimum."""
+    stuck = {"action_mode": "force", "faults": hg.FaultSampler(kinds=["stuck"], failure_probability=1.0)}
+    cautious = reference("lqr_fault_aware", {"lqr_effort_scale": 3000.0})
+    optimum = reference("lqr_fault_aware")
+    # 192 cars: the frozen force varies widely from car to car (measured 0.107 ± 0.031 here).
+    gain = run_cost(optimum, 192, 7500, env_kwargs=stuck) - run_cost(cautious, 192, 7500, env_kwargs=stuck)
+    half = scipy.stats.t.ppf(0.975, len(gain) - 1) * gain.std(ddof=1) / np.sqrt(len(gain))
+    assert gain.mean() - half > 0, (gain.mean(), half)
+    assert (run_cost(cautious, 8, 7600) > run_cost(optimum, 8, 7600)).all()
+
+
 def test_lqr_family_names_and_bad_input():
     for name in ("lqr", "lqr_preview", "lqr_fault_aware", "lqr_independent_road", "lqg"):
         assert name in hg.CONTROLLER_NAMES
