@@ -20,7 +20,6 @@ import time
 from pathlib import Path
 
 import numpy as np
-from scipy import stats
 
 import halfcar_gym as hg
 from halfcar_gym import _registration
@@ -69,8 +68,8 @@ def per_scenario_costs(policies: list, suite_jobs, schedule: str) -> np.ndarray:
 
 
 def cell(x: np.ndarray) -> str:
-    half = stats.t.ppf(0.975, len(x) - 1) * x.std(ddof=1) / np.sqrt(len(x))
-    return f"{x.mean():.3f} ± {half:.3f}"
+    mean, half, _ = ev.ci95(x)
+    return f"{mean:.3f} ± {half:.3f}"
 
 
 def main() -> None:

@@ -20,7 +20,6 @@ from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
-from scipy import stats
 
 from halfcar_gym import _registration
 from halfcar_gym import evaluate as ev
@@ -54,8 +53,8 @@ def reference_costs(name: str, sc, seeds: list[int], mode: str, duration: float)
 
 
 def cell(x: np.ndarray) -> str:
-    half = stats.t.ppf(0.975, len(x) - 1) * x.std(ddof=1) / np.sqrt(len(x))
-    return f"{x.mean():.3f} ± {half:.3f}"
+    mean, half, _ = ev.ci95(x)
+    return f"{mean:.3f} ± {half:.3f}"
 
 
 def main() -> None:

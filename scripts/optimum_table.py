@@ -19,11 +19,11 @@ import time
 import gymnasium as gym
 import numpy as np
 import scipy.linalg
-import scipy.stats
 
 import halfcar_gym as hg
 from halfcar_gym import _core, agents
 from halfcar_gym._registration import BENCHMARK_ENV_ID, BENCHMARK_REWARD_WEIGHTS
+from halfcar_gym.evaluate import ci95
 
 LINEAR = {"ksn_front": 0.0, "ksn_rear": 0.0, "csn_front": 0.0, "csn_rear": 0.0}
 REFERENCES = {
@@ -60,9 +60,8 @@ def run(policy_of, cars: int, seed: int, kwargs: dict) -> dict[str, np.ndarray]:
 
 
 def ratio(x: np.ndarray, base: np.ndarray) -> str:
-    r = x / base
-    half = scipy.stats.t.ppf(0.975, len(r) - 1) * r.std(ddof=1) / np.sqrt(len(r))
-    return f"{r.mean():.3f} ± {half:.3f}"
+    mean, half, _ = ci95(x / base)
+    return f"{mean:.3f} ± {half:.3f}"
 
 
 def main() -> None:

@@ -15,11 +15,11 @@ import argparse
 
 import gymnasium as gym
 import numpy as np
-import scipy.stats
 
 import halfcar_gym as hg
 from halfcar_gym import agents
 from halfcar_gym._registration import BENCHMARK_ENV_ID
+from halfcar_gym.evaluate import ci95
 
 
 def run(make, kwargs: dict, cars: int) -> tuple[np.ndarray, np.ndarray]:
@@ -58,9 +58,9 @@ def main() -> None:
     for name, (make, kw) in policies.items():
         cost, frozen = run(make, kw, args.cars)
         r = cost / base
-        half = scipy.stats.t.ppf(0.975, len(r) - 1) * r.std(ddof=1) / np.sqrt(len(r))
+        mean, half, _ = ci95(r)
         slope = np.polyfit(frozen, cost, 1)[0] * 100 if frozen.std() > 0 else float("nan")
-        print(f"| {name} | {r.mean():.3f} ± {half:.3f} | {frozen.mean():.0f} | {slope:+.3f} |")
+        print(f"| {name} | {mean:.3f} ± {half:.3f} | {frozen.mean():.0f} | {slope:+.3f} |")
 
 
 if __name__ == "__main__":

@@ -23,22 +23,18 @@ from collections.abc import Callable
 
 import gymnasium as gym
 import numpy as np
-import scipy.stats
 
 import halfcar_gym as hg
 from halfcar_gym import agents
 from halfcar_gym._registration import BENCHMARK_ENV_ID
+from halfcar_gym.evaluate import ci95
 
-KINDS = ("gain", "bias", "stuck", "dead", "intermittent", "drift")
-
-
-def ci(x: np.ndarray) -> tuple[float, float]:
-    """Mean and half-width of the 95 % t interval."""
-    return float(x.mean()), float(scipy.stats.t.ppf(0.975, len(x) - 1) * x.std(ddof=1) / np.sqrt(len(x)))
+#: Every fault kind but "none".
+KINDS = tuple(hg.FAULT_KIND_NAMES[1:])
 
 
 def fmt(x: np.ndarray, percent: bool = False) -> str:
-    m, h = ci(x)
+    m, h, _ = ci95(x)
     return f"{(m - 1) * 100:+.1f} % ± {h * 100:.1f}" if percent else f"{m:.3f} ± {h:.3f}"
 
 
