@@ -76,7 +76,7 @@ use crate::control::sliding::{LawSnapshot, SlidingModeLaw, SlidingParams};
 use crate::control::{Controller, ControllerConfig, ControllerKind, ControllerSnapshot};
 use crate::error::{in_open_closed, non_negative, positive, Error, Result};
 use crate::metrics::indicators;
-use crate::model::car::{derive_seed, Car, CarSnapshot, StepRecord, RANDOMISATION_STREAM, ROAD_STREAM};
+use crate::model::car::{derive_seed, Car, CarSnapshot, RANDOMISATION_STREAM, ROAD_STREAM};
 use crate::model::fault::Fault;
 use crate::model::params::Params;
 use crate::model::plant::{self, STATE_DIM, WHEEL_FRONT, WHEEL_REAR};
@@ -1182,8 +1182,8 @@ impl EnvCar {
     pub fn step(&mut self, action: &[f64]) -> StepResult {
         let mut period = self.begin_period(action_of(action));
         for _ in 0..self.cfg.control_steps {
-            let rec = *self.car.step(period.command);
-            if self.after_plant_step(&mut period, &rec) {
+            self.car.step(period.command);
+            if self.after_plant_step(&mut period) {
                 break;
             }
         }
@@ -1261,15 +1261,14 @@ impl EnvCar {
                 piece += per_step;
             }
             for ((car, period), run) in cars.iter_mut().zip(&mut periods).zip(&mut running) {
-                let rec = *car.car.last();
-                *run = !car.after_plant_step(period, &rec);
+                *run = !car.after_plant_step(period);
             }
         }
         for ((car, period), run) in cars.iter_mut().zip(&mut periods).zip(running) {
             if run {
                 for _ in done..control_steps {
-                    let rec = *car.car.step(period.command);
-                    if car.after_plant_step(period, &rec) {
+                    car.car.step(period.command);
+                    if car.after_plant_step(period) {
                         break;
                     }
                 }
@@ -1342,10 +1341,11 @@ impl EnvCar {
         Period { command, effort: effort[0] + effort[1], travel_limit, static_load, cost: 0.0, substeps: 0 }
     }
 
-    /// Reward and termination bookkeeping after one plant step `rec` of the period; `true` when
-    /// the period ends early (terminated).
+    /// Reward and termination bookkeeping after the period's last plant step (the car's
+    /// [`Car::last`] record); `true` when the period ends early (terminated).
     #[inline(always)]
-    fn after_plant_step(&mut self, period: &mut Period, rec: &StepRecord) -> bool {
+    fn after_plant_step(&mut self, period: &mut Period) -> bool {
+        let rec = self.car.last();
         let cfg = &*self.cfg;
         let w = &cfg.reward;
         let Period { travel_limit, static_load, effort, .. } = *period;

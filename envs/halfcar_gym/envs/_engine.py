@@ -543,47 +543,50 @@ class Engine:
         return plan
 
     def _fast_info_plan(self) -> tuple[Any, ...]:
-        """What ``info_dict`` of every car needs, precomputed: the keys in order, one getter of
-        every float view, the column range of the bool entries (compared once) and the views of
-        it per bool key, and the int64 entries."""
-        order = tuple(key for key, *_ in self._info_plan)
+        """What ``info_dict`` of every car needs, precomputed: the column range of the bool
+        entries (converted once), one getter of every float view, one of every bool view of the
+        converted range, the int64 entry, and the permutation that puts those values in the
+        order of the keys."""
+        plan = self._info_plan
         floats = [
             (key, (slice(None), start) if kind == 0 else (slice(None), slice(start, stop)))
-            for key, kind, start, stop in self._info_plan
+            for key, kind, start, stop in plan
             if kind in (0, 1)
         ]
-        bools = [(key, kind, start, stop) for key, kind, start, stop in self._info_plan if kind in (2, 3)]
+        bools = [(key, kind, start, stop) for key, kind, start, stop in plan if kind in (2, 3)]
         lo = min(start for _, _, start, _ in bools)
         hi = max(stop for _, _, _, stop in bools)
-        bool_views = tuple(
+        bool_views = [
             (key, (slice(None), start - lo) if kind == 2 else (slice(None), slice(start - lo, stop - lo)))
             for key, kind, start, stop in bools
-        )
-        ints = tuple(
-            (key, (slice(None), slice(start, stop)))
-            for key, kind, start, stop in self._info_plan
-            if kind == 4
-        )
-        getter = operator.itemgetter(*(index for _, index in floats))
-        return order, tuple(key for key, _ in floats), getter, slice(lo, hi), bool_views, ints
+        ]
+        ints = [(slice(None), slice(start, stop)) for _, kind, start, stop in plan if kind == 4]
+        # A getter of several indices returns a tuple (of one index, the bare item).
+        if len(floats) < 2 or len(bool_views) < 2 or len(ints) != 1:
+            raise RuntimeError(
+                "halfcar_gym info layout: expected two or more float and bool entries and one int entry"
+            )
+        gathered = [key for key, _ in floats] + [key for key, _ in bool_views]
+        gathered += [key for key, kind, *_ in plan if kind == 4]
+        order = tuple(key for key, *_ in plan)
+        in_order = operator.itemgetter(*(gathered.index(key) for key in order))
+        float_getter = operator.itemgetter(*(index for _, index in floats))
+        bool_getter = operator.itemgetter(*(index for _, index in bool_views))
+        return order, slice(lo, hi), float_getter, bool_getter, ints[0], in_order
 
     def info_dict(self, info: np.ndarray, row: int | None = None) -> dict[str, Any]:
         """Info of every car (``row=None``, arrays with a leading N axis) or of car ``row``.
 
         The arrays of every car are views of ``info`` (one fresh buffer per step, of which
-        ``VecCore.step`` returns a copy), except the bool and int entries (converted).
-        ``fault_kind`` codes index ``halfcar_gym.FAULT_KIND_NAMES``."""
+        ``VecCore.step`` returns a copy), except the bool and int entries (converted; the core
+        writes a flag as exactly 0.0 or 1.0). ``fault_kind`` codes index
+        ``halfcar_gym.FAULT_KIND_NAMES``."""
         out: dict[str, Any] = {}
         if row is None:
-            order, float_keys, getter, flag_cols, bool_views, ints = self._info_fast
-            out = dict.fromkeys(order)
-            out.update(zip(float_keys, getter(info), strict=True))
-            flags = info[:, flag_cols] > 0.5
-            for key, index in bool_views:
-                out[key] = flags[index]
-            for key, index in ints:
-                out[key] = info[index].astype(np.int64)
-            return out
+            order, flag_cols, float_getter, bool_getter, int_index, in_order = self._info_fast
+            values = float_getter(info) + bool_getter(info[:, flag_cols].astype(bool))
+            values += (info[int_index].astype(np.int64),)
+            return dict(zip(order, in_order(values), strict=True))
         data = info[row]
         for key, kind, start, stop in self._info_plan:
             if kind == 0:
