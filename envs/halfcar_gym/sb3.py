@@ -26,15 +26,30 @@ _MISSING = object()
 
 class _StepInfo:
     """What the info rows of one step share: the info arrays of every car (views of the step's
-    one info buffer), ``TimeLimit.truncated`` of every car (None: no such key, reset infos) and
-    the terminal observations of the cars that ended, by car."""
+    one info buffer, built from it at the first read of a row's key: SB3 asks every row for
+    keys it does not hold, ``episode`` and ``is_success``, at every step), their keys,
+    ``TimeLimit.truncated`` of every car (None: no such key, reset infos) and the terminal
+    observations of the cars that ended, by car."""
 
-    __slots__ = ("info", "keys", "time_limit", "terminal")
+    __slots__ = ("_info", "_engine", "_raw", "keys", "time_limit", "terminal")
 
     def __init__(
-        self, info: dict[str, Any], time_limit: np.ndarray | None, terminal: dict[int, np.ndarray]
+        self,
+        info: dict[str, Any] | None,
+        time_limit: np.ndarray | None,
+        terminal: dict[int, np.ndarray],
+        engine: Any = None,
+        raw: np.ndarray | None = None,
     ) -> None:
-        self.info, self.keys, self.time_limit, self.terminal = info, frozenset(info), time_limit, terminal
+        self._info, self._engine, self._raw = info, engine, raw
+        self.keys = frozenset(info) if info is not None else engine.info_keys
+        self.time_limit, self.terminal = time_limit, terminal
+
+    @property
+    def info(self) -> dict[str, Any]:
+        if self._info is None:
+            self._info = self._engine.info_dict(self._raw)
+        return self._info
 
 
 class InfoRow(MutableMapping):
@@ -185,12 +200,12 @@ class HalfCarSB3VecEnv(VecEnv):
             terminal = dict(zip(idx.tolist(), obs[idx], strict=True))  # rows of a copy
             new_obs, new_raw = self._engine.core.reset(None, dones)
             self._engine.last_info = new_raw
-            reset_shared = _StepInfo(self._engine.info_dict(new_raw), None, {})
+            reset_shared = _StepInfo(None, None, {}, self._engine, new_raw)
             for i in terminal:
                 self.reset_infos[i] = InfoRow(reset_shared, i)
             obs = new_obs
         # Rows built lazily: nothing per car here beyond one small object each.
-        shared = _StepInfo(self._engine.info_dict(raw), truncated & ~terminated, terminal)
+        shared = _StepInfo(None, truncated & ~terminated, terminal, self._engine, raw)
         infos = list(map(InfoRow, [shared] * self.num_envs, range(self.num_envs)))
         return obs, reward.astype(np.float32), dones, infos
 

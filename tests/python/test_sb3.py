@@ -122,3 +122,25 @@ def test_lazy_info_rows_read_like_dicts():
     mon.step(np.zeros((3, 2), dtype=np.float32))
     _, _, dones, infos = mon.step(np.zeros((3, 2), dtype=np.float32))
     assert dones.all() and all(info["episode"]["l"] == 2 for info in infos)
+
+
+def test_info_rows_read_after_later_steps_hold_their_own_step():
+    """The rows build their arrays at the first read of a key, from the buffer of their own step:
+    rows kept over later steps (and resets) still read what that step returned."""
+    venv = to_sb3(gym.make_vec(ENV_ID, num_envs=2, max_episode_steps=3))
+    venv.seed(5)
+    venv.reset()
+    kept = []
+    for _ in range(5):  # through one same-step reset
+        kept.append(venv.step(np.full((2, 2), 0.3, dtype=np.float32))[3])
+    times = [[row["t"] for row in infos] for infos in kept]
+    assert times == [[0.01, 0.01], [0.02, 0.02], [0.03, 0.03], [0.01, 0.01], [0.02, 0.02]]
+    fresh = to_sb3(gym.make_vec(ENV_ID, num_envs=2, max_episode_steps=3))
+    fresh.seed(5)
+    fresh.reset()
+    for infos in kept:  # the same steps, read at once: equal rows
+        now = fresh.step(np.full((2, 2), 0.3, dtype=np.float32))[3]
+        for a, b in zip(infos, now, strict=True):
+            assert a.keys() == b.keys()
+            for key in a:
+                np.testing.assert_array_equal(a[key], b[key])

@@ -254,6 +254,7 @@ class Engine:
         "_action_shape",
         "_info_plan",
         "_info_fast",
+        "info_keys",
     )
 
     def _derive(self) -> None:
@@ -266,6 +267,7 @@ class Engine:
         self._action_shape = (self.num_envs, self.action_dim)
         self._info_plan = self._plan_info()
         self._info_fast = self._fast_info_plan()
+        self.info_keys = frozenset(self._info_fast[0])
 
     def __getstate__(self) -> dict[str, Any]:
         return {k: v for k, v in self.__dict__.items() if k not in self._DERIVED}
