@@ -1260,7 +1260,9 @@ impl EnvCar {
                 Self::prefetch_cars(ahead, piece..piece + per_step);
                 piece += per_step;
             }
-            running = Self::after_plant_steps(cars, &mut periods).map(|ended| !ended);
+            for ((car, period), run) in cars.iter_mut().zip(&mut periods).zip(&mut running) {
+                *run = !car.after_plant_step(period);
+            }
         }
         for ((car, period), run) in cars.iter_mut().zip(&mut periods).zip(running) {
             if run {
@@ -1343,59 +1345,27 @@ impl EnvCar {
     /// [`Car::last`] record); `true` when the period ends early (terminated).
     #[inline(always)]
     fn after_plant_step(&mut self, period: &mut Period) -> bool {
-        let [ended] = Self::after_plant_steps(std::array::from_mut(self), std::array::from_mut(period));
-        ended
-    }
-
-    /// [`EnvCar::after_plant_step`] of `L` cars (car `l` in its period `periods[l]`), bit for
-    /// bit what `L` separate calls give: the cost terms are computed lane by lane from arrays
-    /// across the cars, so that their divisions and caps go side by side (one vector division
-    /// for four cars on AVX2) instead of one car's chain after another's.
-    #[inline(always)]
-    fn after_plant_steps<const L: usize>(cars: &mut [EnvCar; L], periods: &mut [Period; L]) -> [bool; L] {
-        let cost: [f64; L] = {
-            let lane = |f: &dyn Fn(&EnvCar, &Period) -> f64| -> [f64; L] {
-                std::array::from_fn(|l| f(&cars[l], &periods[l]))
-            };
-            let out = |c: &EnvCar| c.car.last().outputs;
-            let (d0, d1) = (lane(&|c, _| out(c).deflection[0]), lane(&|c, _| out(c).deflection[1]));
-            let (f0, f1) = (lane(&|c, _| out(c).tire_load[0]), lane(&|c, _| out(c).tire_load[1]));
-            let (body, pitch) = (lane(&|c, _| out(c).body_acc), lane(&|c, _| out(c).pitch_acc));
-            let travel = lane(&|_, p| p.travel_limit);
-            let (s0, s1) = (lane(&|_, p| p.static_load[0]), lane(&|_, p| p.static_load[1]));
-            let effort = lane(&|_, p| p.effort);
-            let w: [[f64; L]; 5] = [
-                lane(&|c, _| c.cfg.reward.body_acc),
-                lane(&|c, _| c.cfg.reward.pitch_acc),
-                lane(&|c, _| c.cfg.reward.deflection),
-                lane(&|c, _| c.cfg.reward.tire_load),
-                lane(&|c, _| c.cfg.reward.effort),
-            ];
-            let cap = |v: f64| if v.is_finite() { v.min(COST_CAP) } else { COST_CAP };
-            std::array::from_fn(|l| {
-                let defl = (d0[l] / travel[l]).powi(2) + (d1[l] / travel[l]).powi(2);
-                let tire = (f0[l] / s0[l]).powi(2) + (f1[l] / s1[l]).powi(2);
-                w[0][l] * cap(body[l].powi(2))
-                    + w[1][l] * cap(pitch[l].powi(2))
-                    + w[2][l] * cap(defl)
-                    + w[3][l] * cap(tire)
-                    + w[4][l] * effort[l]
-            })
-        };
-        std::array::from_fn(|l| {
-            let (car, period) = (&mut cars[l], &mut periods[l]);
-            if let Some(pre) = car.preview.as_mut() {
-                pre.advance();
-            }
-            period.substeps += 1;
-            period.cost += cost[l];
-            let rec = car.car.last();
-            let (o, travel_limit) = (&rec.outputs, period.travel_limit);
-            car.diverged = crate::sim::diverged(car.car.state(), rec.road);
-            car.travel = car.cfg.terminate_on_travel
-                && (o.deflection[0].abs() > travel_limit || o.deflection[1].abs() > travel_limit);
-            car.diverged || car.travel
-        })
+        let rec = self.car.last();
+        let cfg = &*self.cfg;
+        let w = &cfg.reward;
+        let Period { travel_limit, static_load, effort, .. } = *period;
+        if let Some(pre) = self.preview.as_mut() {
+            pre.advance();
+        }
+        period.substeps += 1;
+        let o = &rec.outputs;
+        let cap = |v: f64| if v.is_finite() { v.min(COST_CAP) } else { COST_CAP };
+        let defl = (o.deflection[0] / travel_limit).powi(2) + (o.deflection[1] / travel_limit).powi(2);
+        let tire = (o.tire_load[0] / static_load[0]).powi(2) + (o.tire_load[1] / static_load[1]).powi(2);
+        period.cost += w.body_acc * cap(o.body_acc.powi(2))
+            + w.pitch_acc * cap(o.pitch_acc.powi(2))
+            + w.deflection * cap(defl)
+            + w.tire_load * cap(tire)
+            + w.effort * effort;
+        self.diverged = crate::sim::diverged(self.car.state(), rec.road);
+        self.travel = cfg.terminate_on_travel
+            && (o.deflection[0].abs() > travel_limit || o.deflection[1].abs() > travel_limit);
+        self.diverged || self.travel
     }
 
     /// The end of a control period: step count, reward, flags.
