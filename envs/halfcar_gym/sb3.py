@@ -22,6 +22,8 @@ __all__ = ["FaultCurriculumCallback", "HalfCarSB3VecEnv", "to_sb3"]
 _TIME_LIMIT = "TimeLimit.truncated"
 _TERMINAL = "terminal_observation"
 _MISSING = object()
+#: The keys a row may hold beside the vector env's info keys.
+_ROW_KEYS = frozenset((_TIME_LIMIT, _TERMINAL))
 
 
 class _StepInfo:
@@ -99,6 +101,9 @@ class InfoRow(MutableMapping):
     def get(self, key: str, default: Any = None) -> Any:
         if self._dict is not None:
             return self._dict.get(key, default)
+        s = self._shared
+        if key not in s.keys and key not in _ROW_KEYS:  # SB3 asks every row at every step
+            return default
         v = self._lookup(key)
         return default if v is _MISSING else v
 
