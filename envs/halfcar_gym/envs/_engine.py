@@ -562,19 +562,18 @@ class Engine:
             (key, (slice(None), start - lo) if kind == 2 else (slice(None), slice(start - lo, stop - lo)))
             for key, kind, start, stop in bools
         ]
-        ints = [(slice(None), slice(start, stop)) for _, kind, start, stop in plan if kind == 4]
+        ints = [(key, (slice(None), slice(start, stop))) for key, kind, start, stop in plan if kind == 4]
         # A getter of several indices returns a tuple (of one index, the bare item).
         if len(floats) < 2 or len(bool_views) < 2 or len(ints) != 1:
             raise RuntimeError(
                 "halfcar_gym info layout: expected two or more float and bool entries and one int entry"
             )
-        gathered = [key for key, _ in floats] + [key for key, _ in bool_views]
-        gathered += [key for key, kind, *_ in plan if kind == 4]
+        gathered = [key for key, _ in floats + bool_views + ints]
         order = tuple(key for key, *_ in plan)
         in_order = operator.itemgetter(*(gathered.index(key) for key in order))
         float_getter = operator.itemgetter(*(index for _, index in floats))
         bool_getter = operator.itemgetter(*(index for _, index in bool_views))
-        return order, slice(lo, hi), float_getter, bool_getter, ints[0], in_order
+        return order, slice(lo, hi), float_getter, bool_getter, ints[0][1], in_order
 
     def info_dict(self, info: np.ndarray, row: int | None = None) -> dict[str, Any]:
         """Info of every car (``row=None``, arrays with a leading N axis) or of car ``row``.
