@@ -219,6 +219,41 @@ fn reference_actions_are_deterministic_across_sizes_and_thread_counts() {
 }
 
 #[test]
+fn gain_mode_rbf_policy_learns_from_the_env_laws_sliding_variables_even_joining_late() {
+    use halfcar::control::rbf::RbfGain;
+    let cfg = EnvConfig { road: RoadSpec::iso8608("D", 20.0).unwrap(), ..config(ActionMode::Gain) };
+    let (n, d) = (3, cfg.obs_dim());
+    let k_max = cfg.k_max;
+    let mut batch = Batch::new(cfg, n, 1, 11).unwrap();
+    let mut out = Out::new(n, d);
+    batch.reset(Some(11), None, &mut out.obs, &mut out.info).unwrap();
+    // Seven periods under other gains, so that the law's memory is not the policy's start.
+    for step in 0..7 {
+        let a: Vec<f64> = (0..2 * n).map(|k| action(step, k / 2, k % 2)).collect();
+        batch.step(&a, out.buffers()).unwrap();
+    }
+    let controller = ControllerConfig::defaults(ControllerKind::RbfFosmc);
+    let mut policy = batch.reference_policy(&controller).unwrap();
+    let phi = controller.sliding.boundary;
+    let mut nets: Vec<[RbfGain; 2]> = (0..n)
+        .map(|_| [0, 1].map(|i| RbfGain::new(controller.rbf, controller.sliding.gain[i]).unwrap()))
+        .collect();
+    let mut a32 = vec![0.0f32; 2 * n];
+    // Within the 25-step episode: no reset on the way.
+    for step in 7..22 {
+        batch.reference_actions(&mut policy, &mut a32).unwrap();
+        for (i, net) in nets.iter_mut().enumerate() {
+            let s = batch.cars()[i].law_sliding().unwrap();
+            let k = [net[0].update(s[0], s[2], phi[0]), net[1].update(s[1], s[3], phi[1])];
+            let want = [0, 1].map(|j| (2.0 * k[j] / k_max[j] - 1.0).clamp(-1.0, 1.0) as f32);
+            assert_eq!(&a32[2 * i..2 * i + 2], &want, "car {i} step {step}");
+        }
+        let a64: Vec<f64> = a32.iter().map(|&a| f64::from(a)).collect();
+        batch.step(&a64, out.buffers()).unwrap();
+    }
+}
+
+#[test]
 fn reference_policy_refuses_mismatched_batches_and_gain_mode_misfits() {
     let batch = Batch::new(config(ActionMode::Gain), 3, 1, 0).unwrap();
     for name in ["passive", "rbf_fosmc_ftc"] {

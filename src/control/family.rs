@@ -37,6 +37,15 @@ pub trait Controller: Send + Sync {
         [0.0; 2]
     }
 
+    /// Advance only the gain scheduling, on `sliding`: `[S_heave, S_pitch, Ṡ_heave, Ṡ_pitch]` of
+    /// the previous period from the law the gains drive (a law of the same tuning fed the same
+    /// car, such as a gain-mode env's), so that [`Controller::gains`] answers for the coming
+    /// period without this controller running a law of its own. `false`, with nothing done,
+    /// where the gains need the controller's own law or more (then call [`Controller::command`]).
+    fn schedule_gains(&mut self, _sliding: [f64; 4]) -> bool {
+        false
+    }
+
     /// The equivalent control's damper weights `[front, rear]` (in `[0, 1]`) of the last
     /// command, for a controller that schedules them; `None` (the law's own) for the others.
     fn damper_weights(&self) -> Option<[f64; 2]> {
@@ -46,6 +55,12 @@ pub trait Controller: Send + Sync {
     /// Hint the cache to load the memory the next [`Controller::command`] reads (a batch does
     /// this for the controllers it asks next); nothing by default.
     fn prefetch(&self) {}
+
+    /// [`Controller::prefetch`] for the next [`Controller::schedule_gains`] instead (where that
+    /// reads less than a command).
+    fn prefetch_schedule(&self) {
+        self.prefetch();
+    }
 
     /// The controller's memory (not its tuning, nor what derives from it) for a snapshot.
     fn snapshot(&self) -> ControllerSnapshot<'_> {
@@ -365,6 +380,13 @@ impl Controller for FixedGain {
         self.law.params().gain
     }
 
+    fn schedule_gains(&mut self, _sliding: [f64; 4]) -> bool {
+        // Constant gains.
+        true
+    }
+
+    fn prefetch_schedule(&self) {}
+
     fn snapshot(&self) -> ControllerSnapshot<'_> {
         ControllerSnapshot::Sliding(self.law.snapshot())
     }
@@ -383,6 +405,16 @@ struct RbfScheduled {
     law: SlidingModeLaw,
     rbf: [RbfGain; 2],
     ftc: Option<EffectivenessEstimator>,
+}
+
+impl RbfScheduled {
+    /// One learning step of both networks on the sliding variables `s` of the previous period;
+    /// the new gains `[K_heave, K_pitch]`.
+    #[inline]
+    fn learn(&mut self, s: [f64; 4]) -> [f64; 2] {
+        let phi = self.law.params().boundary;
+        [self.rbf[0].update(s[0], s[2], phi[0]), self.rbf[1].update(s[1], s[3], phi[1])]
+    }
 }
 
 impl Controller for RbfScheduled {
@@ -404,9 +436,7 @@ impl Controller for RbfScheduled {
 
     fn command(&mut self, car: &Car) -> [f64; 2] {
         // The gains learn from the sliding variables of the previous period, then act on this one.
-        let s = self.law.last_sliding();
-        let phi = self.law.params().boundary;
-        let gains = [self.rbf[0].update(s[0], s[2], phi[0]), self.rbf[1].update(s[1], s[3], phi[1])];
+        let gains = self.learn(self.law.last_sliding());
         let desired = self.law.demand(car, gains);
         match &mut self.ftc {
             Some(ftc) => ftc.compensate(car, desired),
@@ -422,9 +452,22 @@ impl Controller for RbfScheduled {
         [self.rbf[0].gain(), self.rbf[1].gain()]
     }
 
+    fn schedule_gains(&mut self, sliding: [f64; 4]) -> bool {
+        // The compensation needs the law's demand.
+        if self.ftc.is_some() {
+            return false;
+        }
+        self.learn(sliding);
+        true
+    }
+
     fn prefetch(&self) {
         crate::cache::prefetch_slice(std::slice::from_ref(self));
         (1..SlidingModeLaw::PREFETCH_PIECES).for_each(|k| self.law.prefetch(k));
+    }
+
+    fn prefetch_schedule(&self) {
+        crate::cache::prefetch_slice(std::slice::from_ref(self));
     }
 
     fn snapshot(&self) -> ControllerSnapshot<'_> {

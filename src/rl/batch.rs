@@ -13,7 +13,7 @@ use crate::error::{Error, Result};
 use crate::memory::{check_budget, try_with_capacity};
 use crate::model::fault::Fault;
 use crate::model::road::RoadSpec;
-use crate::rl::env::{action_of, EnvCar, EnvCarSnapshot, EnvConfig, StepResult, INFO_DIM};
+use crate::rl::env::{action_of, ActionMode, EnvCar, EnvCarSnapshot, EnvConfig, StepResult, INFO_DIM};
 use crate::rl::fault_sampler::FaultSamplerConfig;
 use crate::rl::policy::{self, ReferencePolicy};
 use crate::rl::randomisation::DomainRandomisation;
@@ -602,11 +602,16 @@ fn act_serial(
     ad: usize,
     prefetch: bool,
 ) {
+    let gain = cars.first().is_some_and(|c| c.config().action_mode == ActionMode::Gain);
     for (k, ((car, s), o)) in cars.iter().zip(slots.iter_mut()).zip(out.chunks_exact_mut(ad)).enumerate() {
         if let (true, Some(next), Some(c)) =
             (prefetch, cars.get(k + ACT_AHEAD), controllers.get(k + ACT_AHEAD))
         {
-            c.prefetch();
+            if gain {
+                c.prefetch_schedule();
+            } else {
+                c.prefetch();
+            }
             crate::cache::prefetch_slice(std::slice::from_ref(next));
         }
         policy::act(car, controllers[k].as_mut(), s, o);

@@ -1144,6 +1144,12 @@ impl EnvCar {
         self.episodes
     }
 
+    /// `[S_heave, S_pitch, Ṡ_heave, Ṡ_pitch]` of the gain-mode law's last command (zeros before
+    /// the first of an episode); `None` in force mode.
+    pub fn law_sliding(&self) -> Option<[f64; 4]> {
+        self.law.as_ref().map(|l| l.last_sliding())
+    }
+
     /// Control periods since the reset.
     pub fn steps(&self) -> u32 {
         self.steps
@@ -1320,7 +1326,11 @@ impl EnvCar {
             Some(law) => {
                 // A residual on a scheduler: its action for this period plus the agent's.
                 if let Some(base) = self.base.as_mut() {
-                    base.command(&self.car);
+                    // As a reference policy does (`crate::rl::policy`): a scheduler that needs
+                    // only this law's sliding variables runs no law of its own.
+                    if !base.schedule_gains(law.last_sliding()) {
+                        base.command(&self.car);
+                    }
                     self.last_base = gain_actions(base.as_ref(), cfg);
                     for i in 0..dim {
                         a[i] = (self.last_base[i] + cfg.residual_scale * a[i]).clamp(-1.0, 1.0);

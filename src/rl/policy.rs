@@ -15,6 +15,11 @@
 //!   nothing to say about it), the weights that track `lqr` for `fosmc_lqr_damper` (which only
 //!   such an env takes).
 //!
+//!   A scheduler whose gains need only the law's sliding variables (`smc`, `fosmc`, `rbf_fosmc`)
+//!   reads them from the env's law ([`EnvCar::law_sliding`]) instead of running a copy of it:
+//!   the same numbers when it drives its car from the episode's start, and the variables of the
+//!   law its gains act on when it joins an episode later or skips periods.
+//!
 //! A controller is reset whenever its car starts a new episode (explicit reset or autoreset,
 //! seen through [`EnvCar::episode`]). Asking twice in the same control period returns the same
 //! action without advancing the controller; a car whose episode ended (the next step resets it
@@ -170,15 +175,21 @@ pub(crate) fn act(car: &EnvCar, ctrl: &mut dyn Controller, slot: &mut Slot, out:
         ctrl.reset();
     }
     let cfg = car.config();
-    let forces = ctrl.command(car.car());
     let action = match cfg.action_mode {
         // The car's own (possibly randomised) limit, as the env scales actions by it.
         ActionMode::Force => {
             let unit = car.config().action_scale * car.car().params().force_limit;
-            let f = forces.map(|u| to_action(u / unit));
+            let f = ctrl.command(car.car()).map(|u| to_action(u / unit));
             [f[0], f[1], 0.0, 0.0]
         }
-        ActionMode::Gain => gain_actions(ctrl, cfg).map(to_action),
+        ActionMode::Gain => {
+            // The env's law is the one the gains drive: a scheduler that needs only its sliding
+            // variables reads them there instead of running a copy of the law.
+            if !car.law_sliding().is_some_and(|s| ctrl.schedule_gains(s)) {
+                ctrl.command(car.car());
+            }
+            gain_actions(ctrl, cfg).map(to_action)
+        }
     };
     *slot = Slot { started: true, at, action };
     out.copy_from_slice(&action[..out.len()]);
