@@ -252,7 +252,9 @@ impl Car {
     /// Time since the start, s.
     #[inline]
     pub fn time(&self) -> f64 {
-        self.steps as f64 * self.dt
+        // Through i64: one instruction on x86-64, where u64 → f64 takes several without
+        // AVX-512; the same value for any count below 2⁶³.
+        self.steps as i64 as f64 * self.dt
     }
 
     /// Plant step, s.
