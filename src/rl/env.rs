@@ -199,11 +199,22 @@ pub fn action_of(a: &[f64]) -> Action {
     out
 }
 
-/// The gain-mode action (unclipped; zeros past [`EnvConfig::action_dim`]) of a scheduler that
-/// has just commanded: its switching gains `2 K / k_max − 1`, and with
-/// [`GainSchedule::GainsDamper`] its damper weights `2 c / damper_cancel_max − 1` (the env law's
-/// own `damper_cancel` for a scheduler that does not schedule them).
-pub fn gain_actions(ctrl: &dyn Controller, cfg: &EnvConfig) -> Action {
+/// Advance the gain scheduler `ctrl` for the coming period of `car` and return its gain-mode
+/// action (unclipped; zeros past [`EnvConfig::action_dim`]): its switching gains
+/// `2 K / k_max − 1`, and with [`GainSchedule::GainsDamper`] its damper weights
+/// `2 c / damper_cancel_max − 1` (the env law's own `damper_cancel` for a scheduler that does not
+/// schedule them). `sliding` holds the env law's sliding variables of the previous period: a
+/// scheduler that needs no more reads them ([`Controller::schedule_gains`]) instead of running
+/// a copy of the law; any other (or with `None`) commands.
+pub fn gain_actions(
+    ctrl: &mut dyn Controller,
+    car: &Car,
+    sliding: Option<[f64; 4]>,
+    cfg: &EnvConfig,
+) -> Action {
+    if !sliding.is_some_and(|s| ctrl.schedule_gains(s)) {
+        ctrl.command(car);
+    }
     let k = ctrl.gains();
     let mut out = [2.0 * k[0] / cfg.k_max[0] - 1.0, 2.0 * k[1] / cfg.k_max[1] - 1.0, 0.0, 0.0];
     if cfg.gain_schedule == GainSchedule::GainsDamper {
@@ -1326,12 +1337,7 @@ impl EnvCar {
             Some(law) => {
                 // A residual on a scheduler: its action for this period plus the agent's.
                 if let Some(base) = self.base.as_mut() {
-                    // As a reference policy does (`crate::rl::policy`): a scheduler that needs
-                    // only this law's sliding variables runs no law of its own.
-                    if !base.schedule_gains(law.last_sliding()) {
-                        base.command(&self.car);
-                    }
-                    self.last_base = gain_actions(base.as_ref(), cfg);
+                    self.last_base = gain_actions(base.as_mut(), &self.car, Some(law.last_sliding()), cfg);
                     for i in 0..dim {
                         a[i] = (self.last_base[i] + cfg.residual_scale * a[i]).clamp(-1.0, 1.0);
                     }

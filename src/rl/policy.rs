@@ -182,14 +182,8 @@ pub(crate) fn act(car: &EnvCar, ctrl: &mut dyn Controller, slot: &mut Slot, out:
             let f = ctrl.command(car.car()).map(|u| to_action(u / unit));
             [f[0], f[1], 0.0, 0.0]
         }
-        ActionMode::Gain => {
-            // The env's law is the one the gains drive: a scheduler that needs only its sliding
-            // variables reads them there instead of running a copy of the law.
-            if !car.law_sliding().is_some_and(|s| ctrl.schedule_gains(s)) {
-                ctrl.command(car.car());
-            }
-            gain_actions(ctrl, cfg).map(to_action)
-        }
+        // The env's law is the one the gains drive (its sliding variables, read there).
+        ActionMode::Gain => gain_actions(ctrl, car.car(), car.law_sliding(), cfg).map(to_action),
     };
     *slot = Slot { started: true, at, action };
     out.copy_from_slice(&action[..out.len()]);
