@@ -14,7 +14,7 @@ use halfcar::control::{ControllerConfig, ControllerKind};
 use halfcar::metrics::iso2631::WkFilter;
 use halfcar::metrics::Metrics;
 use halfcar::model::actuator::Actuator;
-use halfcar::model::car::Car;
+use halfcar::model::car::{Car, LaneRun};
 use halfcar::model::fault::{Fault, FaultState};
 use halfcar::model::params::Params;
 use halfcar::model::plant;
@@ -111,7 +111,8 @@ fn env_period<M: Measurement>(c: &mut Criterion<M>) {
 ///   `road_flat` the same on a flat road (the delay line alone); `normal_draws` the draws alone;
 /// - `actuator_faults`: [`Actuator::step`], [`FaultState::apply`] and the effectiveness, healthy;
 /// - `metrics`: [`Metrics::record`] (sums, Wk, travel, lift-off, peak);
-/// - `car_step`: [`Car::step_lanes`], all of the above plus the step record;
+/// - `car_step`: [`Car::step_lanes`], all of the above plus the step record; `car_step/run` a
+///   [`LaneRun`] of the period's steps (states and metrics in lanes, one record at its end);
 /// - `observe`, `info`: one observation and info row per car;
 /// - `gain_law`: the gain-mode law's command ([`SlidingModeLaw::demand`]); `ctrl/<name>`: a
 ///   reference controller's command (`Controller::command`) per car.
@@ -210,15 +211,17 @@ fn account<M: Measurement>(c: &mut Criterion<M>) {
                 }
             })
         });
-        // The parameters gathered once per period, as a batch does.
-        g.bench_function(BenchmarkId::new("car_step/gathered", n), |b| {
+        // One lane run per period, as a batch steps its groups.
+        g.bench_function(BenchmarkId::new("car_step/run", n), |b| {
             b.iter(|| {
                 for group in cars.chunks_exact_mut(4) {
                     let [a, b2, c2, d] = group else { unreachable!() };
-                    let lanes = Car::lane_params([&*a, &*b2, &*c2, &*d]);
+                    let mut group = [a, b2, c2, d];
+                    let mut run = LaneRun::start(group.each_ref().map(|c| &**c));
                     for _ in 0..SUBSTEPS {
-                        Car::step_lanes_with(&lanes, &mut [a, b2, c2, d], [[10.0, -5.0]; 4]);
+                        run.step(&mut group, [[10.0, -5.0]; 4]);
                     }
+                    run.finish(&mut group);
                 }
             })
         });

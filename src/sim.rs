@@ -2,7 +2,7 @@
 //! full time series.
 use crate::metrics::{indicators, Summary};
 use crate::model::car::{Car, StepRecord};
-use crate::model::plant::State;
+use crate::model::plant::{LaneState, Lanes, State};
 
 /// Time series of a run, one entry per plant step (at the end of each step).
 #[derive(Debug, Clone, Default, PartialEq)]
@@ -182,10 +182,22 @@ impl Run {
 /// environment's `diverged` criterion). A run stops there: the state means nothing any more.
 #[inline]
 pub fn diverged(x: &State, road: [f64; 2]) -> bool {
+    let [d] = diverged_lanes(&x.map(|v| [v]), &road.map(|v| [v]));
+    d
+}
+
+/// [`diverged`] per lane: states `x[i][l]`, road heights `road[axle][l]` (m).
+#[inline(always)]
+pub fn diverged_lanes<const L: usize>(x: &LaneState<L>, road: &[Lanes<L>; 2]) -> [bool; L] {
     use crate::model::plant::{HEAVE_RATE, PITCH, WHEEL_FRONT, WHEEL_REAR};
-    !x.iter().all(|v| v.is_finite())
-        || x[PITCH].abs() > 1.0
-        || x[HEAVE_RATE..].iter().any(|v| v.abs() > 100.0)
-        || (x[WHEEL_FRONT] - road[0]).abs() > 1.0
-        || (x[WHEEL_REAR] - road[1]).abs() > 1.0
+    // `|`, not `||`: every test runs, without branches, in each lane.
+    let mut out = [false; L];
+    for (l, out) in out.iter_mut().enumerate() {
+        *out = !x.iter().fold(true, |all, v| all & v[l].is_finite())
+            | (x[PITCH][l].abs() > 1.0)
+            | x[HEAVE_RATE..].iter().fold(false, |any, v| any | (v[l].abs() > 100.0))
+            | ((x[WHEEL_FRONT][l] - road[0][l]).abs() > 1.0)
+            | ((x[WHEEL_REAR][l] - road[1][l]).abs() > 1.0);
+    }
+    out
 }

@@ -402,3 +402,100 @@ fn passive_class_b_reproduces_reference_figures() {
         assert_relative_eq!(one[i] / two[i], std::f64::consts::FRAC_1_SQRT_2, max_relative = 0.03);
     }
 }
+
+/// A `LaneRun` of four different cars (asymmetric, literal damper, faults of several kinds, a
+/// rough road) is bit for bit their own `Car::step`s: the run's states and outputs after every
+/// step, and after `finish` each car's state, metrics, step record and snapshot.
+#[test]
+fn lane_run_matches_cars_stepped_one_by_one() {
+    use halfcar::model::car::LaneRun;
+    use halfcar::model::fault::{ActuatorFault, FaultKind};
+    let at = |kind, onset_s| ActuatorFault { kind, onset_s };
+    let faults = [
+        Fault::default(),
+        Fault { front: at(FaultKind::Stuck, 0.05), rear: at(FaultKind::Gain { effectiveness: 0.4 }, 0.0) },
+        Fault {
+            front: at(FaultKind::Drift { rate_per_s: 2.0, floor: 0.2 }, 0.02),
+            rear: at(FaultKind::Dead, 0.1),
+        },
+        Fault {
+            front: at(FaultKind::Bias { force_n: 150.0 }, 0.0),
+            rear: at(FaultKind::Intermittent { period_s: 0.03, duty: 0.5, effectiveness: 0.0 }, 0.01),
+        },
+    ];
+    let params = [
+        Params::default(),
+        asymmetric(),
+        Params { damper_law: DamperLaw::Literal, travel_limit: 0.03, ..Params::default() },
+        lightly_damped(),
+    ];
+    let road = RoadSpec::iso8608("D", 72.0 / 3.6).unwrap();
+    let make = |i: usize| Car::new(params[i].clone(), &road, faults[i], DT, 70 + i as u64).unwrap();
+    let mut group: Vec<Car> = (0..4).map(make).collect();
+    let mut lone: Vec<Car> = (0..4).map(make).collect();
+    let save = |c: &Car| halfcar::snapshot::encode(&c.snapshot()).unwrap();
+    let bits = |x: &State| x.map(f64::to_bits);
+    let obits = |o: &plant::Outputs| {
+        let v = [o.body_acc, o.pitch_acc, o.deflection[0], o.deflection[1]];
+        let w = [o.deflection_rate[0], o.deflection_rate[1], o.tire_load[0], o.tire_load[1]];
+        (v.map(f64::to_bits), w.map(f64::to_bits))
+    };
+    for period in 0..30 {
+        let commands: [[f64; 2]; 4] = std::array::from_fn(|l| {
+            [400.0 * ((period + l) as f64).sin(), -300.0 * (period as f64 * 0.7).cos()]
+        });
+        let [a, b, c, d] = &mut group[..] else { unreachable!() };
+        let mut cars = [a, b, c, d];
+        let mut run = LaneRun::start(cars.each_ref().map(|c| &**c));
+        for step in 0..10 {
+            run.step(&mut cars, commands);
+            for (l, car) in lone.iter_mut().enumerate() {
+                let rec = *car.step(commands[l]);
+                let what = format!("car {l} period {period} step {step}");
+                assert_eq!(bits(&plant::lane_state(run.state(), l)), bits(car.state()), "{what}");
+                assert_eq!(obits(&run.outputs().lane(l)), obits(&rec.outputs), "{what}");
+                assert_eq!(run.road().map(|r| r[l].to_bits()), rec.road.map(f64::to_bits), "{what}");
+            }
+        }
+        run.finish(&mut cars);
+        for (l, (g, c)) in group.iter().zip(&lone).enumerate() {
+            assert_eq!(bits(g.state()), bits(c.state()), "car {l} period {period}");
+            assert_eq!(obits(&g.last().outputs), obits(&c.last().outputs), "car {l} period {period}");
+            assert_eq!(
+                (g.last().t, g.last().force, g.last().road),
+                (c.last().t, c.last().force, c.last().road)
+            );
+            assert_eq!(
+                (g.last().command, g.last().effectiveness),
+                (c.last().command, c.last().effectiveness)
+            );
+            assert_eq!(g.metrics().summary(), c.metrics().summary(), "car {l} period {period}");
+            assert_eq!(save(g), save(c), "car {l} period {period}");
+        }
+    }
+    // The run met what it was built for: travel hits, lift-off and a fault at work.
+    let s = lone.iter().map(|c| c.metrics().summary()).collect::<Vec<_>>();
+    assert!(s.iter().any(|s| s.travel_hits.iter().sum::<u32>() > 0), "{s:?}");
+    assert!(s.iter().any(|s| s.liftoff_steps.iter().sum::<u32>() > 0), "{s:?}");
+    assert!(lone[1].frozen_forces()[0].is_some());
+    assert!(lone.iter().all(|c| c.is_finite()), "no car diverged");
+}
+
+/// The divergence test per lane flags only the lanes that diverged, each as `sim::diverged`.
+#[test]
+fn diverged_lanes_flags_each_lane_as_the_scalar_test() {
+    let ok: State = [0.01, 0.002, 0.0, 0.0, 0.1, 0.05, 0.0, 0.0];
+    let mut bad = [ok; 5];
+    bad[1][PITCH] = 1.5;
+    bad[2][4] = f64::NAN;
+    bad[3][WHEEL_FRONT] = 1.2;
+    bad[4][7] = -150.0;
+    let x: [State; 6] = [ok, bad[1], bad[2], bad[3], bad[4], ok];
+    let lanes: plant::LaneState<6> = std::array::from_fn(|i| std::array::from_fn(|l| x[l][i]));
+    let road = [[0.0; 6], [0.0; 6]];
+    let flags = sim::diverged_lanes(&lanes, &road);
+    assert_eq!(flags, [false, true, true, true, true, false]);
+    for l in 0..6 {
+        assert_eq!(flags[l], sim::diverged(&x[l], [0.0, 0.0]), "lane {l}");
+    }
+}

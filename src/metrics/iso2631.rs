@@ -1,6 +1,24 @@
 //! ISO 2631-1 frequency weighting Wk (vertical whole-body vibration), as a cascade of bilinear
 //! biquads. |Wk| ≈ 0.482 at 1 Hz, 1.054 at 6.3 Hz, 0.636 at 20 Hz.
+use crate::model::plant::Lanes;
 use std::f64::consts::PI;
+
+/// One step of a biquad section per lane: coefficients `n[k][l]`, `d[k][l]`, memory `s[k][l]`.
+#[inline(always)]
+fn biquad_lanes<const L: usize>(
+    n: &[Lanes<L>; 3],
+    d: &[Lanes<L>; 2],
+    s: &mut [Lanes<L>; 2],
+    x: Lanes<L>,
+) -> Lanes<L> {
+    let mut y = [0.0; L];
+    for l in 0..L {
+        y[l] = n[0][l] * x[l] + s[0][l];
+        s[0][l] = n[1][l] * x[l] - d[0][l] * y[l] + s[1][l];
+        s[1][l] = n[2][l] * x[l] - d[1][l] * y[l];
+    }
+    y
+}
 
 /// One second-order section `y = (n0 + n1 z⁻¹ + n2 z⁻²)/(1 + d1 z⁻¹ + d2 z⁻²) x`, direct form II
 /// transposed.
@@ -27,9 +45,10 @@ impl Biquad {
 
     #[inline]
     fn step(&mut self, x: f64) -> f64 {
-        let y = self.n[0] * x + self.s[0];
-        self.s[0] = self.n[1] * x - self.d[0] * y + self.s[1];
-        self.s[1] = self.n[2] * x - self.d[1] * y;
+        let (n, d) = (self.n.map(|v| [v]), self.d.map(|v| [v]));
+        let mut s = self.s.map(|v| [v]);
+        let [y] = biquad_lanes(&n, &d, &mut s, [x]);
+        self.s = s.map(|[v]| v);
         y
     }
 
@@ -110,5 +129,48 @@ impl WkFilter {
             (re * r - im * i, re * i + im * r)
         });
         re.hypot(im)
+    }
+}
+
+/// `L` [`WkFilter`]s stepped lane by lane, each bit for bit its own [`WkFilter::step`]: the
+/// coefficients and memory gathered once ([`WkLanes::load`]) for a run of samples, the memory
+/// written back by [`WkLanes::store`].
+#[derive(Debug, Clone, Copy)]
+pub struct WkLanes<const L: usize> {
+    n: [[Lanes<L>; 3]; 4],
+    d: [[Lanes<L>; 2]; 4],
+    s: [[Lanes<L>; 2]; 4],
+}
+
+impl<const L: usize> WkLanes<L> {
+    /// The filters of `f`, lane `l` from `f[l]`.
+    #[inline(always)]
+    pub fn load(f: [&WkFilter; L]) -> Self {
+        let sec = |k: usize| f.map(|f| &f.sections[k]);
+        WkLanes {
+            n: std::array::from_fn(|k| std::array::from_fn(|j| sec(k).map(|b| b.n[j]))),
+            d: std::array::from_fn(|k| std::array::from_fn(|j| sec(k).map(|b| b.d[j]))),
+            s: std::array::from_fn(|k| std::array::from_fn(|j| sec(k).map(|b| b.s[j]))),
+        }
+    }
+
+    /// Filter one sample per lane.
+    #[inline(always)]
+    pub fn step(&mut self, x: Lanes<L>) -> Lanes<L> {
+        let mut v = x;
+        for k in 0..4 {
+            v = biquad_lanes(&self.n[k], &self.d[k], &mut self.s[k], v);
+        }
+        v
+    }
+
+    /// Write the memory back into the filters it was loaded from.
+    #[inline(always)]
+    pub fn store(&self, f: [&mut WkFilter; L]) {
+        for (l, f) in f.into_iter().enumerate() {
+            for (k, b) in f.sections.iter_mut().enumerate() {
+                b.s = [self.s[k][0][l], self.s[k][1][l]];
+            }
+        }
     }
 }

@@ -2,9 +2,11 @@
 //! travel-limit hits, tire lift-off and peak force.
 
 pub mod iso2631;
+pub mod lanes;
 pub mod wk_bank;
 
 use crate::metrics::iso2631::WkFilter;
+use crate::metrics::lanes::LaneMetrics;
 use crate::model::plant::Outputs;
 use serde::{Deserialize, Serialize};
 
@@ -79,23 +81,9 @@ impl Metrics {
     /// the static tire loads (N).
     #[inline(always)]
     pub fn record(&mut self, o: &Outputs, force: [f64; 2], travel_limit: f64, static_load: [f64; 2]) {
-        for (acc, v) in self.totals.sum_sq.iter_mut().zip(indicators(o)) {
-            *acc += v * v;
-        }
-        let weighted = self.wk.step(o.body_acc);
-        self.totals.wk_sum_sq += weighted * weighted;
-        self.totals.samples += 1;
-        for i in 0..2 {
-            let beyond = o.deflection[i].abs() > travel_limit;
-            if beyond && !self.totals.beyond_travel[i] {
-                self.totals.travel_hits[i] += 1;
-            }
-            self.totals.beyond_travel[i] = beyond;
-            if o.tire_load[i] < -static_load[i] {
-                self.totals.liftoff_steps[i] += 1;
-            }
-            self.totals.peak_force[i] = self.totals.peak_force[i].max(force[i].abs());
-        }
+        let mut lane = LaneMetrics::load([&*self]);
+        lane.record(&o.into(), &force.map(|f| [f]), &[travel_limit], &static_load.map(|s| [s]));
+        lane.store([self]);
     }
 
     /// The accumulators (filter memory and sums) for a snapshot.

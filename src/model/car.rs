@@ -1,10 +1,13 @@
 //! One simulated car: plant, road, actuator and faults stepped together at the plant step.
 use crate::error::{positive, Result};
+use crate::metrics::lanes::LaneMetrics;
 use crate::metrics::{Metrics, MetricsSnapshot};
 use crate::model::actuator::Actuator;
 use crate::model::fault::{Fault, FaultState};
 use crate::model::params::Params;
-use crate::model::plant::{self, Outputs, RoadInput, State, STATE_DIM};
+use crate::model::plant::{
+    self, LaneOutputs, LaneRoad, LaneState, Lanes, Outputs, RoadInput, State, STATE_DIM,
+};
 use crate::model::road::{RoadSnapshot, RoadSpec, RoadState};
 use crate::snapshot::corrupt;
 use serde::{Deserialize, Serialize};
@@ -169,48 +172,13 @@ impl Car {
     }
 
     /// [`Car::step`] of `L` cars in lock-step (car `l` under `commands[l]`), bit for bit what
-    /// `L` separate steps give: the integration and the outputs of the cars go lane by lane
-    /// ([`plant::rk4_step_lanes`], [`plant::outputs_lanes`]) so that their dependency chains
-    /// overlap. Each car's record is then in [`Car::last`].
+    /// `L` separate steps give: a [`LaneRun`] of one step. Each car's record is then in
+    /// [`Car::last`].
     #[inline(always)]
     pub fn step_lanes<const L: usize>(cars: &mut [&mut Car; L], commands: [[f64; 2]; L]) {
-        let p = Car::lane_params(cars.each_ref().map(|c| &**c));
-        Car::step_lanes_with(&p, cars, commands);
-    }
-
-    /// The plant parameters of `L` cars gathered lane by lane, for [`Car::step_lanes_with`].
-    #[inline(always)]
-    pub fn lane_params<const L: usize>(cars: [&Car; L]) -> plant::LaneParams<L> {
-        plant::LaneParams::gather(cars.map(|c| &c.params))
-    }
-
-    /// [`Car::step_lanes`] with the cars' parameters gathered once by [`Car::lane_params`]
-    /// (they change only at a reset), so that a control period gathers them once, not per step.
-    #[inline(always)]
-    pub fn step_lanes_with<const L: usize>(
-        p: &plant::LaneParams<L>,
-        cars: &mut [&mut Car; L],
-        commands: [[f64; 2]; L],
-    ) {
-        let mut pre = [PlantStepStart::default(); L];
-        for (l, car) in cars.iter_mut().enumerate() {
-            pre[l] = car.begin_step(commands[l]);
-        }
-        let (mut x, mut dt) = ([[0.0; STATE_DIM]; L], [0.0; L]);
-        for (l, car) in cars.iter().enumerate() {
-            (x[l], dt[l]) = (car.state, car.dt);
-        }
-        let (mut start, mut end, mut force) = ([[0.0; 2]; L], [[0.0; 2]; L], [[0.0; 2]; L]);
-        let mut road = [RoadInput::default(); L];
-        for (l, s) in pre.iter().enumerate() {
-            (start[l], end[l], force[l], road[l]) = (s.start, s.end, s.force, s.road_end(dt[l]));
-        }
-        let next = plant::rk4_step_lanes(p, &x, start, end, force, dt);
-        let outputs = plant::outputs_lanes(p, &next, &road, force);
-        for (l, car) in cars.iter_mut().enumerate() {
-            car.state = next[l];
-            car.finish_step(commands[l], pre[l], outputs[l]);
-        }
+        let mut run = LaneRun::start(cars.each_ref().map(|c| &**c));
+        run.step(cars, commands);
+        run.finish(cars);
     }
 
     /// The part of a plant step before the integration: actuator, faults, road advance.
@@ -234,9 +202,15 @@ impl Car {
     /// computed from it): time, metrics and the step record.
     #[inline(always)]
     fn finish_step(&mut self, command: [f64; 2], pre: PlantStepStart, outputs: Outputs) -> &StepRecord {
-        let PlantStepStart { t, force, end, .. } = pre;
         self.steps += 1;
-        self.metrics.record(&outputs, force, self.params.travel_limit, self.static_load);
+        self.metrics.record(&outputs, pre.force, self.params.travel_limit, self.static_load);
+        self.record_last(command, pre, outputs)
+    }
+
+    /// Write the step record of the step `pre` began (the step count already advanced past it).
+    #[inline(always)]
+    fn record_last(&mut self, command: [f64; 2], pre: PlantStepStart, outputs: Outputs) -> &StepRecord {
+        let PlantStepStart { t, force, end, .. } = pre;
         let faults = self.fault.actuators();
         self.last = StepRecord {
             t: self.time(),
@@ -352,5 +326,101 @@ impl Car {
     /// Whether the state is finite.
     pub fn is_finite(&self) -> bool {
         self.state.iter().all(|v| v.is_finite())
+    }
+}
+
+/// `L` cars stepped in lock-step for a run of plant steps, each bit for bit what its own
+/// [`Car::step`]s give. The cars' states and metrics stay in lanes from step to step (moved in
+/// by [`LaneRun::start`] and back by [`LaneRun::finish`], not at every step), and the step
+/// record is written once, for the last step. Between `start` and `finish` the cars' own
+/// [`Car::state`], [`Car::metrics`] and [`Car::last`] are stale: read the run's instead.
+#[must_use = "a run's states and metrics reach the cars only through LaneRun::finish"]
+#[derive(Debug)]
+pub struct LaneRun<const L: usize> {
+    params: plant::LaneParams<L>,
+    x: LaneState<L>,
+    dt: Lanes<L>,
+    travel_limit: Lanes<L>,
+    static_load: [Lanes<L>; 2],
+    metrics: LaneMetrics<L>,
+    /// Outputs and road heights `[axle][lane]` (m) at the end of the last step (before the
+    /// first: the cars' last records).
+    outputs: LaneOutputs<L>,
+    road: [Lanes<L>; 2],
+    /// Of the last step: its start per car and the commands (none taken yet: `stepped` false).
+    pre: [PlantStepStart; L],
+    commands: [[f64; 2]; L],
+    stepped: bool,
+}
+
+impl<const L: usize> LaneRun<L> {
+    /// A run of `cars` from their present state.
+    #[inline(always)]
+    pub fn start(cars: [&Car; L]) -> Self {
+        LaneRun {
+            params: plant::LaneParams::gather(cars.map(|c| &c.params)),
+            x: plant::to_lanes(&cars.map(|c| c.state)),
+            dt: cars.map(|c| c.dt),
+            travel_limit: cars.map(|c| c.params.travel_limit),
+            static_load: plant::axles_in_lanes(cars.map(|c| c.static_load)),
+            metrics: LaneMetrics::load(cars.map(|c| &c.metrics)),
+            outputs: LaneOutputs::gather(cars.map(|c| &c.last.outputs)),
+            road: plant::axles_in_lanes(cars.map(|c| c.last.road)),
+            pre: [PlantStepStart::default(); L],
+            commands: [[0.0; 2]; L],
+            stepped: false,
+        }
+    }
+
+    /// One plant step of every car (car `l` under `commands[l]`, N); `cars` are the run's.
+    #[inline(always)]
+    pub fn step(&mut self, cars: &mut [&mut Car; L], commands: [[f64; 2]; L]) {
+        let (mut start, mut end, mut force) = ([[0.0; L]; 2], [[0.0; L]; 2], [[0.0; L]; 2]);
+        for (l, car) in cars.iter_mut().enumerate() {
+            let pre = car.begin_step(commands[l]);
+            car.steps += 1;
+            for c in 0..2 {
+                (start[c][l], end[c][l], force[c][l]) = (pre.start[c], pre.end[c], pre.force[c]);
+            }
+            self.pre[l] = pre;
+        }
+        plant::rk4_step_in_lanes(&self.params, &mut self.x, start, end, force, self.dt);
+        let road = LaneRoad::step_end(start, end, self.dt);
+        self.outputs = plant::outputs_in_lanes(&self.params, &self.x, &road, force);
+        self.metrics.record(&self.outputs, &force, &self.travel_limit, &self.static_load);
+        (self.road, self.commands, self.stepped) = (end, commands, true);
+    }
+
+    /// The states after the last step.
+    #[inline(always)]
+    pub fn state(&self) -> &LaneState<L> {
+        &self.x
+    }
+
+    /// The outputs at the end of the last step (before the first: the cars' last records').
+    #[inline(always)]
+    pub fn outputs(&self) -> &LaneOutputs<L> {
+        &self.outputs
+    }
+
+    /// The road heights `[axle][lane]` (m) at the end of the last step (before the first: the
+    /// cars' last records').
+    #[inline(always)]
+    pub fn road(&self) -> &[Lanes<L>; 2] {
+        &self.road
+    }
+
+    /// End the run: the states, metrics and last step records into `cars` (the run's).
+    #[inline(always)]
+    pub fn finish(self, cars: &mut [&mut Car; L]) {
+        self.metrics.store(cars.each_mut().map(|c| &mut c.metrics));
+        for (l, car) in cars.iter_mut().enumerate() {
+            car.state = plant::lane_state(&self.x, l);
+        }
+        if self.stepped {
+            for (l, car) in cars.iter_mut().enumerate() {
+                car.record_last(self.commands[l], self.pre[l], self.outputs.lane(l));
+            }
+        }
     }
 }

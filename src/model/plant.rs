@@ -97,13 +97,52 @@ impl<const L: usize> LaneParams<L> {
 }
 
 /// A state per lane, component-major: `x[i][l]` is component `i` of lane `l`.
-type LaneState<const L: usize> = [Lanes<L>; STATE_DIM];
+pub type LaneState<const L: usize> = [Lanes<L>; STATE_DIM];
+
+/// `L` states in lanes.
+#[inline(always)]
+pub fn to_lanes<const L: usize>(x: &[State; L]) -> LaneState<L> {
+    std::array::from_fn(|i| std::array::from_fn(|l| x[l][i]))
+}
+
+/// Lane `l` of `xs`.
+#[inline(always)]
+pub fn lane_state<const L: usize>(xs: &LaneState<L>, l: usize) -> State {
+    xs.map(|v| v[l])
+}
+
+/// `[axle][lane]` from `[lane][axle]`.
+#[inline(always)]
+pub fn axles_in_lanes<const L: usize>(v: [[f64; 2]; L]) -> [Lanes<L>; 2] {
+    let mut out = [[0.0; L]; 2];
+    for (l, v) in v.iter().enumerate() {
+        (out[0][l], out[1][l]) = (v[0], v[1]);
+    }
+    out
+}
 
 /// [`RoadInput`] per lane: `height[c][l]`, `rate[c][l]` of axle `c`, lane `l`.
 #[derive(Debug, Clone, Copy)]
-struct LaneRoad<const L: usize> {
-    height: [Lanes<L>; 2],
-    rate: [Lanes<L>; 2],
+pub struct LaneRoad<const L: usize> {
+    /// `[zg1, zg2]` per lane, m.
+    pub height: [Lanes<L>; 2],
+    /// `[żg1, żg2]` per lane, m/s.
+    pub rate: [Lanes<L>; 2],
+}
+
+impl<const L: usize> LaneRoad<L> {
+    /// The road at the end of a step of `dt` (s) from heights `start` to `end` (m): the end
+    /// heights and the step's constant rate, as [`rk4_step_in_lanes`] sees it.
+    #[inline(always)]
+    pub fn step_end(start: [Lanes<L>; 2], end: [Lanes<L>; 2], dt: Lanes<L>) -> Self {
+        let mut rate = [[0.0; L]; 2];
+        for c in 0..2 {
+            for l in 0..L {
+                rate[c][l] = (end[c][l] - start[c][l]) / dt[l];
+            }
+        }
+        LaneRoad { height: end, rate }
+    }
 }
 
 // The lane kernels below are loops over the lanes with one car's scalar arithmetic as the body:
@@ -243,26 +282,38 @@ pub fn rk4_step_lanes<const L: usize>(
     u: [[f64; 2]; L],
     dt: [f64; L],
 ) -> [State; L] {
-    let mut xs: LaneState<L> = [[0.0; L]; STATE_DIM];
-    let (mut us, mut r0, mut half) =
-        ([[0.0; L]; 2], LaneRoad { height: [[0.0; L]; 2], rate: [[0.0; L]; 2] }, [0.0; L]);
+    let (start, end, u) = (axles_in_lanes(start), axles_in_lanes(end), axles_in_lanes(u));
+    let mut xs = to_lanes(x);
+    rk4_step_in_lanes(p, &mut xs, start, end, u, dt);
+    std::array::from_fn(|l| lane_state(&xs, l))
+}
+
+/// [`rk4_step_lanes`] with the states (advanced in place), road heights and forces
+/// (`[axle][lane]`) in lanes, so that a run of lock-step plant steps keeps its states there.
+#[inline(always)]
+pub fn rk4_step_in_lanes<const L: usize>(
+    p: &LaneParams<L>,
+    xs: &mut LaneState<L>,
+    start: [Lanes<L>; 2],
+    end: [Lanes<L>; 2],
+    us: [Lanes<L>; 2],
+    dt: Lanes<L>,
+) {
+    let mut half = [0.0; L];
+    let mut r0 = LaneRoad { height: [[0.0; L]; 2], rate: [[0.0; L]; 2] };
     let (mut rh, mut r1) = (r0, r0);
     for l in 0..L {
-        for (i, v) in x[l].iter().enumerate() {
-            xs[i][l] = *v;
-        }
         half[l] = 0.5 * dt[l];
         for c in 0..2 {
-            us[c][l] = u[l][c];
-            let rate = (end[l][c] - start[l][c]) / dt[l];
+            let rate = (end[c][l] - start[c][l]) / dt[l];
             for (r, s) in [(&mut r0, 0.0), (&mut rh, 0.5), (&mut r1, 1.0)] {
-                r.height[c][l] = start[l][c] + s * (end[l][c] - start[l][c]);
+                r.height[c][l] = start[c][l] + s * (end[c][l] - start[c][l]);
                 r.rate[c][l] = rate;
             }
         }
     }
     let stage = |h: &Lanes<L>, k: &LaneState<L>| {
-        let mut y = xs;
+        let mut y = *xs;
         for i in 0..STATE_DIM {
             for l in 0..L {
                 y[i][l] = xs[i][l] + h[l] * k[i][l];
@@ -270,17 +321,15 @@ pub fn rk4_step_lanes<const L: usize>(
         }
         y
     };
-    let k1 = derivative_lanes(p, &xs, &r0, &us);
+    let k1 = derivative_lanes(p, xs, &r0, &us);
     let k2 = derivative_lanes(p, &stage(&half, &k1), &rh, &us);
     let k3 = derivative_lanes(p, &stage(&half, &k2), &rh, &us);
     let k4 = derivative_lanes(p, &stage(&dt, &k3), &r1, &us);
-    let mut next = [[0.0; STATE_DIM]; L];
-    for (l, n) in next.iter_mut().enumerate() {
-        for (i, v) in n.iter_mut().enumerate() {
-            *v = xs[i][l] + dt[l] / 6.0 * (k1[i][l] + 2.0 * k2[i][l] + 2.0 * k3[i][l] + k4[i][l]);
+    for i in 0..STATE_DIM {
+        for l in 0..L {
+            xs[i][l] += dt[l] / 6.0 * (k1[i][l] + 2.0 * k2[i][l] + 2.0 * k3[i][l] + k4[i][l]);
         }
     }
-    next
 }
 
 /// The measured outputs of the car at one instant (paper eq. 11, corrected).
@@ -313,31 +362,82 @@ pub fn outputs_lanes<const L: usize>(
     road: &[RoadInput; L],
     u: [[f64; 2]; L],
 ) -> [Outputs; L] {
-    let mut xs: LaneState<L> = [[0.0; L]; STATE_DIM];
-    let mut r = LaneRoad { height: [[0.0; L]; 2], rate: [[0.0; L]; 2] };
-    let mut us = [[0.0; L]; 2];
-    for l in 0..L {
-        for (i, v) in x[l].iter().enumerate() {
-            xs[i][l] = *v;
-        }
-        for c in 0..2 {
-            (r.height[c][l], r.rate[c][l], us[c][l]) = (road[l].height[c], road[l].rate[c], u[l][c]);
+    let r = LaneRoad {
+        height: axles_in_lanes(road.map(|r| r.height)),
+        rate: axles_in_lanes(road.map(|r| r.rate)),
+    };
+    let out = outputs_in_lanes(p, &to_lanes(x), &r, axles_in_lanes(u));
+    std::array::from_fn(|l| out.lane(l))
+}
+
+/// [`Outputs`] per lane.
+#[derive(Debug, Clone, Copy)]
+pub struct LaneOutputs<const L: usize> {
+    /// Body heave acceleration, m/s².
+    pub body_acc: Lanes<L>,
+    /// Body pitch acceleration, rad/s².
+    pub pitch_acc: Lanes<L>,
+    /// Suspension deflection `[front, rear]`, m.
+    pub deflection: [Lanes<L>; 2],
+    /// Suspension deflection rate `[front, rear]`, m/s.
+    pub deflection_rate: [Lanes<L>; 2],
+    /// Dynamic tire load `[front, rear]`, N.
+    pub tire_load: [Lanes<L>; 2],
+}
+
+impl<const L: usize> LaneOutputs<L> {
+    /// The outputs of lane `l`.
+    #[inline(always)]
+    pub fn lane(&self, l: usize) -> Outputs {
+        Outputs {
+            body_acc: self.body_acc[l],
+            pitch_acc: self.pitch_acc[l],
+            deflection: self.deflection.map(|v| v[l]),
+            deflection_rate: self.deflection_rate.map(|v| v[l]),
+            tire_load: self.tire_load.map(|v| v[l]),
         }
     }
-    let dx = derivative_lanes(p, &xs, &r, &us);
-    let (d, dd) = deflection_lanes(p, &xs);
-    let ft = tire_load_lanes(p, &xs, &r);
-    let mut out = [Outputs::default(); L];
-    for (l, o) in out.iter_mut().enumerate() {
-        *o = Outputs {
-            body_acc: dx[HEAVE_RATE][l],
-            pitch_acc: dx[PITCH_RATE][l],
-            deflection: [d[0][l], d[1][l]],
-            deflection_rate: [dd[0][l], dd[1][l]],
-            tire_load: [ft[0][l], ft[1][l]],
-        };
+}
+
+impl<const L: usize> LaneOutputs<L> {
+    /// Lane `l` from `o[l]`.
+    #[inline(always)]
+    pub fn gather(o: [&Outputs; L]) -> Self {
+        LaneOutputs {
+            body_acc: o.map(|o| o.body_acc),
+            pitch_acc: o.map(|o| o.pitch_acc),
+            deflection: axles_in_lanes(o.map(|o| o.deflection)),
+            deflection_rate: axles_in_lanes(o.map(|o| o.deflection_rate)),
+            tire_load: axles_in_lanes(o.map(|o| o.tire_load)),
+        }
     }
-    out
+}
+
+impl From<&Outputs> for LaneOutputs<1> {
+    #[inline(always)]
+    fn from(o: &Outputs) -> Self {
+        LaneOutputs::gather([o])
+    }
+}
+
+/// [`outputs_lanes`] with everything in lanes (forces `[axle][lane]`).
+#[inline(always)]
+pub fn outputs_in_lanes<const L: usize>(
+    p: &LaneParams<L>,
+    xs: &LaneState<L>,
+    road: &LaneRoad<L>,
+    us: [Lanes<L>; 2],
+) -> LaneOutputs<L> {
+    let dx = derivative_lanes(p, xs, road, &us);
+    let (deflection, deflection_rate) = deflection_lanes(p, xs);
+    let tire_load = tire_load_lanes(p, xs, road);
+    LaneOutputs {
+        body_acc: dx[HEAVE_RATE],
+        pitch_acc: dx[PITCH_RATE],
+        deflection,
+        deflection_rate,
+        tire_load,
+    }
 }
 
 /// Mechanical energy about static equilibrium, J: kinetic energy of body and wheels, spring

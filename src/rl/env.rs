@@ -76,10 +76,10 @@ use crate::control::sliding::{LawSnapshot, SlidingModeLaw, SlidingParams};
 use crate::control::{Controller, ControllerConfig, ControllerKind, ControllerSnapshot};
 use crate::error::{in_open_closed, non_negative, positive, Error, Result};
 use crate::metrics::indicators;
-use crate::model::car::{derive_seed, Car, CarSnapshot, RANDOMISATION_STREAM, ROAD_STREAM};
+use crate::model::car::{derive_seed, Car, CarSnapshot, LaneRun, RANDOMISATION_STREAM, ROAD_STREAM};
 use crate::model::fault::Fault;
 use crate::model::params::Params;
-use crate::model::plant::{self, STATE_DIM, WHEEL_FRONT, WHEEL_REAR};
+use crate::model::plant::{self, LaneOutputs, LaneState, Lanes, STATE_DIM, WHEEL_FRONT, WHEEL_REAR};
 use crate::model::road::{RoadSnapshot, RoadSpec, RoadState};
 use crate::rl::fault_sampler::{fault_rng, kind_code, FaultSamplerConfig};
 use crate::rl::randomisation::DomainRandomisation;
@@ -739,6 +739,45 @@ pub struct StepResult {
     pub truncated: bool,
 }
 
+/// Why a period ends at a plant step: the state diverged, or a suspension left its travel.
+#[derive(Debug, Clone, Copy, Default)]
+struct Ends {
+    diverged: bool,
+    travel: bool,
+}
+
+/// One plant step of `L` cars' periods: each lane's weighted, capped cost terms (outputs `o`,
+/// states `x` and road heights `road[axle]` at the end of the step) and why its period ends.
+#[inline(always)]
+fn plant_step_costs<const L: usize>(
+    cfg: &EnvConfig,
+    periods: &[Period; L],
+    o: &LaneOutputs<L>,
+    x: &LaneState<L>,
+    road: &[Lanes<L>; 2],
+) -> ([f64; L], [Ends; L]) {
+    let w = &cfg.reward;
+    let cap = |v: f64| if v.is_finite() { v.min(COST_CAP) } else { COST_CAP };
+    let diverged = crate::sim::diverged_lanes(x, road);
+    let mut cost = [0.0; L];
+    let mut ends = [Ends::default(); L];
+    for l in 0..L {
+        let Period { travel_limit, static_load, effort, .. } = periods[l];
+        let d = o.deflection.map(|v| v[l]);
+        let defl = (d[0] / travel_limit).powi(2) + (d[1] / travel_limit).powi(2);
+        let tire =
+            (o.tire_load[0][l] / static_load[0]).powi(2) + (o.tire_load[1][l] / static_load[1]).powi(2);
+        cost[l] = w.body_acc * cap(o.body_acc[l].powi(2))
+            + w.pitch_acc * cap(o.pitch_acc[l].powi(2))
+            + w.deflection * cap(defl)
+            + w.tire_load * cap(tire)
+            + w.effort * effort;
+        let travel = cfg.terminate_on_travel & ((d[0].abs() > travel_limit) | (d[1].abs() > travel_limit));
+        ends[l] = Ends { diverged: diverged[l], travel };
+    }
+    (cost, ends)
+}
+
 /// One control period under way: its command and the reward terms so far.
 #[derive(Debug, Clone, Copy)]
 struct Period {
@@ -1252,7 +1291,7 @@ impl EnvCar {
     ) -> [StepResult; L] {
         let control_steps = cars.first().map_or(0, |c| c.cfg.control_steps);
         let pieces = ahead.len() * Self::PREFETCH_PIECES;
-        if cars.iter().any(|c| c.needs_reset || c.panic_next_step || c.cfg.control_steps != control_steps) {
+        if cars.iter().any(|c| c.needs_reset || c.panic_next_step || !Arc::ptr_eq(&c.cfg, &cars[0].cfg)) {
             Self::prefetch_cars(ahead, 0..pieces);
             let mut out = [StepResult::default(); L];
             for ((car, a), o) in cars.iter_mut().zip(actions).zip(&mut out) {
@@ -1263,24 +1302,23 @@ impl EnvCar {
         let mut periods: [Period; L] = std::array::from_fn(|l| cars[l].begin_period(actions[l]));
         let mut done = 0;
         let mut running = [true; L];
-        let lanes = Car::lane_params(cars.each_ref().map(|c| &c.car));
+        let mut run = LaneRun::start(cars.each_ref().map(|c| &c.car));
         let per_step = pieces.div_ceil(control_steps.max(1));
         let mut piece = 0;
+        let cfg = Arc::clone(&cars[0].cfg);
         while done < control_steps && running.iter().all(|&r| r) {
-            Car::step_lanes_with(
-                &lanes,
-                &mut cars.each_mut().map(|c| &mut c.car),
-                periods.map(|p| p.command),
-            );
+            run.step(&mut cars.each_mut().map(|c| &mut c.car), periods.map(|p| p.command));
             done += 1;
             if piece < pieces {
                 Self::prefetch_cars(ahead, piece..piece + per_step);
                 piece += per_step;
             }
-            for ((car, period), run) in cars.iter_mut().zip(&mut periods).zip(&mut running) {
-                *run = !car.after_plant_step(period);
+            let (cost, ends) = plant_step_costs(&cfg, &periods, run.outputs(), run.state(), run.road());
+            for l in 0..L {
+                running[l] = !cars[l].book_plant_step(&mut periods[l], cost[l], ends[l]);
             }
         }
+        run.finish(&mut cars.each_mut().map(|c| &mut c.car));
         for ((car, period), run) in cars.iter_mut().zip(&mut periods).zip(running) {
             if run {
                 for _ in done..control_steps {
@@ -1362,26 +1400,23 @@ impl EnvCar {
     #[inline(always)]
     fn after_plant_step(&mut self, period: &mut Period) -> bool {
         let rec = self.car.last();
-        let cfg = &*self.cfg;
-        let w = &cfg.reward;
-        let Period { travel_limit, static_load, effort, .. } = *period;
+        let x = self.car.state().map(|v| [v]);
+        let ([cost], [ends]) =
+            plant_step_costs(&self.cfg, &[*period], &(&rec.outputs).into(), &x, &rec.road.map(|v| [v]));
+        self.book_plant_step(period, cost, ends)
+    }
+
+    /// Add one plant step's `cost` to `period` with the step's termination flags (`ends`); `true`
+    /// when the period ends there.
+    #[inline(always)]
+    fn book_plant_step(&mut self, period: &mut Period, cost: f64, ends: Ends) -> bool {
         if let Some(pre) = self.preview.as_mut() {
             pre.advance();
         }
         period.substeps += 1;
-        let o = &rec.outputs;
-        let cap = |v: f64| if v.is_finite() { v.min(COST_CAP) } else { COST_CAP };
-        let defl = (o.deflection[0] / travel_limit).powi(2) + (o.deflection[1] / travel_limit).powi(2);
-        let tire = (o.tire_load[0] / static_load[0]).powi(2) + (o.tire_load[1] / static_load[1]).powi(2);
-        period.cost += w.body_acc * cap(o.body_acc.powi(2))
-            + w.pitch_acc * cap(o.pitch_acc.powi(2))
-            + w.deflection * cap(defl)
-            + w.tire_load * cap(tire)
-            + w.effort * effort;
-        self.diverged = crate::sim::diverged(self.car.state(), rec.road);
-        self.travel = cfg.terminate_on_travel
-            && (o.deflection[0].abs() > travel_limit || o.deflection[1].abs() > travel_limit);
-        self.diverged || self.travel
+        period.cost += cost;
+        (self.diverged, self.travel) = (ends.diverged, ends.travel);
+        ends.diverged || ends.travel
     }
 
     /// The end of a control period: step count, reward, flags.
