@@ -1,6 +1,6 @@
 //! The bare plant kernel: what an env step would cost if it were only the physics. N cars, each
 //! advanced by one control period (10 plant steps of 1 ms): the RK4 step of the project's plant
-//! ([`plant::rk4_step`], [`plant::rk4_step_lanes`]) under the ISO 8608 class B road at 60 km/h as
+//! ([`plant::rk4_step`], [`plant::rk4_step_in_lanes`]) under the ISO 8608 class B road at 60 km/h as
 //! the exactly sampled first-order (OU) process of `halfcar::model::road` (coefficients from
 //! [`road::sampled_first_order`], update `z⁺ = decay z + sigma ξ`), the rear wheel on a delay ring
 //! of the front (linear interpolation, as `RoadState`). No actuator, faults, metrics, reward,
@@ -10,7 +10,8 @@
 //! Variants, each at N = 16 and 4096:
 //! - `scalar/car_major`: car by car, each car's 10 steps in a row (the order an env steps a car);
 //! - `scalar/step_major`: substep by substep over all cars (consecutive RK4 chains independent);
-//! - `lanes4`: groups of 4 cars in lock-step through [`plant::rk4_step_lanes`] (the env's order);
+//! - `lanes4`: groups of 4 cars in lock-step through [`plant::rk4_step_in_lanes`], the states in
+//!   lanes for the whole period (the env's order and layout);
 //! - `lanes4_avx2`: the same compiled for AVX2 (where the CPU has it, as the env's group step);
 //! - `*_predrawn`: the same with the normals read from a block drawn outside the timed loop;
 //! - `normal_draws`: the normals alone, one `Pcg64` per car (`StandardNormal`, as the road draws).
@@ -154,16 +155,22 @@ impl Fleet {
     fn period_lanes_body(&mut self, drawn: bool) {
         let k0 = self.step;
         for g in 0..self.x.len() / L {
-            let mut x: [State; L] = std::array::from_fn(|l| self.x[g * L + l]);
+            // The states in lanes for the whole period, as the env's lane run keeps them.
+            let mut x = plant::to_lanes(&std::array::from_fn(|l| self.x[g * L + l]));
             for s in 0..SUBSTEPS {
-                let (mut start, mut end) = ([[0.0; 2]; L], [[0.0; 2]; L]);
+                let (mut start, mut end) = ([[0.0; L]; 2], [[0.0; L]; 2]);
                 for l in 0..L {
                     let xi = self.xi(g * L + l, s, drawn);
-                    (start[l], end[l]) = self.road(g * L + l, k0 + s + 1, xi);
+                    let (a, b) = self.road(g * L + l, k0 + s + 1, xi);
+                    for c in 0..2 {
+                        (start[c][l], end[c][l]) = (a[c], b[c]);
+                    }
                 }
-                x = plant::rk4_step_lanes(&self.lanes, &x, start, end, [U; L], [DT; L]);
+                plant::rk4_step_in_lanes(&self.lanes, &mut x, start, end, [[U[0]; L], [U[1]; L]], [DT; L]);
             }
-            self.x[g * L..(g + 1) * L].copy_from_slice(&x);
+            for l in 0..L {
+                self.x[g * L + l] = plant::lane_state(&x, l);
+            }
         }
         self.step += SUBSTEPS;
     }

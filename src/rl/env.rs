@@ -746,34 +746,60 @@ struct Ends {
     travel: bool,
 }
 
-/// One plant step of `L` cars' periods: each lane's weighted, capped cost terms (outputs `o`,
-/// states `x` and road heights `road[axle]` at the end of the step) and why its period ends.
+/// What the cost terms of `L` cars' periods read of them, in lanes: travel limits (m), static
+/// tire loads `[axle]` (N) and effort terms.
+#[derive(Debug, Clone, Copy)]
+struct PeriodLanes<const L: usize> {
+    travel_limit: Lanes<L>,
+    static_load: [Lanes<L>; 2],
+    effort: Lanes<L>,
+}
+
+impl<const L: usize> PeriodLanes<L> {
+    #[inline(always)]
+    fn gather(periods: &[Period; L]) -> Self {
+        let mut k = PeriodLanes { travel_limit: [0.0; L], static_load: [[0.0; L]; 2], effort: [0.0; L] };
+        for (l, p) in periods.iter().enumerate() {
+            (k.travel_limit[l], k.effort[l]) = (p.travel_limit, p.effort);
+            (k.static_load[0][l], k.static_load[1][l]) = (p.static_load[0], p.static_load[1]);
+        }
+        k
+    }
+}
+
+/// One plant step of `L` cars' periods (`k`): each lane's weighted, capped cost terms (outputs
+/// `o`, states `x` and road heights `road[axle]` at the end of the step) and why its period ends.
+/// Written term by term over the lanes, so that each is one vector operation across them.
 #[inline(always)]
 fn plant_step_costs<const L: usize>(
     cfg: &EnvConfig,
-    periods: &[Period; L],
+    k: &PeriodLanes<L>,
     o: &LaneOutputs<L>,
     x: &LaneState<L>,
     road: &[Lanes<L>; 2],
 ) -> ([f64; L], [Ends; L]) {
     let w = &cfg.reward;
-    let cap = |v: f64| if v.is_finite() { v.min(COST_CAP) } else { COST_CAP };
+    // Every term is a square or a sum of squares (>= 0, +inf or NaN), where `min` is the cap:
+    // it takes +inf to the cap, and NaN too (`f64::min` returns the other operand).
+    let cap = |v: f64| v.min(COST_CAP);
     let diverged = crate::sim::diverged_lanes(x, road);
     let mut cost = [0.0; L];
-    let mut ends = [Ends::default(); L];
     for l in 0..L {
-        let Period { travel_limit, static_load, effort, .. } = periods[l];
-        let d = o.deflection.map(|v| v[l]);
-        let defl = (d[0] / travel_limit).powi(2) + (d[1] / travel_limit).powi(2);
-        let tire =
-            (o.tire_load[0][l] / static_load[0]).powi(2) + (o.tire_load[1][l] / static_load[1]).powi(2);
+        let tl = k.travel_limit[l];
+        let defl = (o.deflection[0][l] / tl).powi(2) + (o.deflection[1][l] / tl).powi(2);
+        let sl = [k.static_load[0][l], k.static_load[1][l]];
+        let tire = (o.tire_load[0][l] / sl[0]).powi(2) + (o.tire_load[1][l] / sl[1]).powi(2);
         cost[l] = w.body_acc * cap(o.body_acc[l].powi(2))
             + w.pitch_acc * cap(o.pitch_acc[l].powi(2))
             + w.deflection * cap(defl)
             + w.tire_load * cap(tire)
-            + w.effort * effort;
-        let travel = cfg.terminate_on_travel & ((d[0].abs() > travel_limit) | (d[1].abs() > travel_limit));
-        ends[l] = Ends { diverged: diverged[l], travel };
+            + w.effort * k.effort[l];
+    }
+    let mut ends = [Ends::default(); L];
+    for l in 0..L {
+        let tl = k.travel_limit[l];
+        let beyond = (o.deflection[0][l].abs() > tl) | (o.deflection[1][l].abs() > tl);
+        ends[l] = Ends { diverged: diverged[l], travel: cfg.terminate_on_travel & beyond };
     }
     (cost, ends)
 }
@@ -1306,6 +1332,7 @@ impl EnvCar {
         let per_step = pieces.div_ceil(control_steps.max(1));
         let mut piece = 0;
         let cfg = Arc::clone(&cars[0].cfg);
+        let consts = PeriodLanes::gather(&periods);
         while done < control_steps && running.iter().all(|&r| r) {
             run.step(&mut cars.each_mut().map(|c| &mut c.car), periods.map(|p| p.command));
             done += 1;
@@ -1313,7 +1340,7 @@ impl EnvCar {
                 Self::prefetch_cars(ahead, piece..piece + per_step);
                 piece += per_step;
             }
-            let (cost, ends) = plant_step_costs(&cfg, &periods, run.outputs(), run.state(), run.road());
+            let (cost, ends) = plant_step_costs(&cfg, &consts, run.outputs(), run.state(), run.road());
             for l in 0..L {
                 running[l] = !cars[l].book_plant_step(&mut periods[l], cost[l], ends[l]);
             }
@@ -1401,8 +1428,9 @@ impl EnvCar {
     fn after_plant_step(&mut self, period: &mut Period) -> bool {
         let rec = self.car.last();
         let x = self.car.state().map(|v| [v]);
+        let k = PeriodLanes::gather(&[*period]);
         let ([cost], [ends]) =
-            plant_step_costs(&self.cfg, &[*period], &(&rec.outputs).into(), &x, &rec.road.map(|v| [v]));
+            plant_step_costs(&self.cfg, &k, &(&rec.outputs).into(), &x, &rec.road.map(|v| [v]));
         self.book_plant_step(period, cost, ends)
     }
 
