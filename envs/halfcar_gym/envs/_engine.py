@@ -545,10 +545,10 @@ class Engine:
         return plan
 
     def _fast_info_plan(self) -> tuple[Any, ...]:
-        """What ``info_dict`` of every car needs, precomputed: the column range of the bool
-        entries (converted once), one getter of every float view, one of every bool view of the
-        converted range, the int64 entry, and the permutation that puts those values in the
-        order of the keys."""
+        """What ``info_dict`` of every car needs, precomputed: a dict of the keys in their order
+        (to copy), the column range of the bool entries (converted once), one getter of every
+        float view, one of every bool view of the converted range, the int64 entry, and the keys
+        in the order the getters return their values."""
         plan = self._info_plan
         floats = [
             (key, (slice(None), start) if kind == 0 else (slice(None), slice(start, stop)))
@@ -568,12 +568,13 @@ class Engine:
             raise RuntimeError(
                 "halfcar_gym info layout: expected two or more float and bool entries and one int entry"
             )
-        gathered = [key for key, _ in floats + bool_views + ints]
-        order = tuple(key for key, *_ in plan)
-        in_order = operator.itemgetter(*(gathered.index(key) for key in order))
+        gathered = tuple(key for key, _ in floats + bool_views + ints)
+        # Copying a dict of the keys in their order and updating its values is faster than
+        # building one (no resizes), and keeps the keys' order whatever order the values come in.
+        template = dict.fromkeys(key for key, *_ in plan)
         float_getter = operator.itemgetter(*(index for _, index in floats))
         bool_getter = operator.itemgetter(*(index for _, index in bool_views))
-        return order, slice(lo, hi), float_getter, bool_getter, ints[0][1], in_order
+        return template, slice(lo, hi), float_getter, bool_getter, ints[0][1], gathered
 
     def info_dict(self, info: np.ndarray, row: int | None = None) -> dict[str, Any]:
         """Info of every car (``row=None``, arrays with a leading N axis) or of car ``row``.
@@ -584,10 +585,12 @@ class Engine:
         ``halfcar_gym.FAULT_KIND_NAMES``."""
         out: dict[str, Any] = {}
         if row is None:
-            order, flag_cols, float_getter, bool_getter, int_index, in_order = self._info_fast
+            template, flag_cols, float_getter, bool_getter, int_index, keys = self._info_fast
             values = float_getter(info) + bool_getter(info[:, flag_cols].astype(bool))
             values += (info[int_index].astype(np.int64),)
-            return dict(zip(order, in_order(values), strict=True))
+            out = template.copy()
+            out.update(zip(keys, values, strict=True))
+            return out
         data = info[row]
         for key, kind, start, stop in self._info_plan:
             if kind == 0:
