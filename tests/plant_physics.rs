@@ -403,8 +403,8 @@ fn passive_class_b_reproduces_reference_figures() {
     }
 }
 
-/// A `LaneRun` of four different cars (asymmetric, literal damper, faults of several kinds, a
-/// rough road) is bit for bit their own `Car::step`s: the run's states and outputs after every
+/// A `LaneRun` of four different cars (asymmetric, literal damper, a lagging slew-limited
+/// actuator, faults of several kinds, a rough road) is bit for bit their own `Car::step`s: the run's states and outputs after every
 /// step, and after `finish` each car's state, metrics, step record and snapshot.
 #[test]
 fn lane_run_matches_cars_stepped_one_by_one() {
@@ -427,7 +427,8 @@ fn lane_run_matches_cars_stepped_one_by_one() {
         Params::default(),
         asymmetric(),
         Params { damper_law: DamperLaw::Literal, travel_limit: 0.03, ..Params::default() },
-        lightly_damped(),
+        // An actuator with a lag and a slew limit.
+        Params { actuator_tau: 0.004, actuator_rate_limit: 40_000.0, ..lightly_damped() },
     ];
     let road = RoadSpec::iso8608("D", 72.0 / 3.6).unwrap();
     let make = |i: usize| Car::new(params[i].clone(), &road, faults[i], DT, 70 + i as u64).unwrap();
