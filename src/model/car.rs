@@ -412,7 +412,7 @@ impl<const L: usize> LaneRun<L> {
 
     /// End the run: the states, metrics and last step records into `cars` (the run's).
     #[inline(always)]
-    pub fn finish(self, cars: &mut [&mut Car; L]) {
+    pub fn finish(&self, cars: &mut [&mut Car; L]) {
         self.metrics.store(cars.each_mut().map(|c| &mut c.metrics));
         for (l, car) in cars.iter_mut().enumerate() {
             car.state = plant::lane_state(&self.x, l);
