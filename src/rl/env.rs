@@ -855,7 +855,7 @@ pub struct EnvCar {
     car: Car,
     preview: Option<Preview>,
     /// The gain-mode law (`None` in force mode: neither it, 688 bytes, nor its fractional
-    /// memories, 3.2 kB at the defaults, are allocated).
+    /// memories, 1.6 kB of `f32` samples at the defaults, are allocated).
     law: Option<Box<SlidingModeLaw>>,
     /// The residual base controller ([`EnvConfig::residual_on`]).
     base: Option<Box<dyn Controller>>,
