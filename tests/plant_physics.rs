@@ -404,8 +404,9 @@ fn passive_class_b_reproduces_reference_figures() {
 }
 
 /// A `LaneRun` of four different cars (asymmetric, literal damper, a lagging slew-limited
-/// actuator, faults of several kinds, a rough road) is bit for bit their own `Car::step`s: the run's states and outputs after every
-/// step, and after `finish` each car's state, metrics, step record and snapshot.
+/// actuator, faults of several kinds, a rough road) is bit for bit their own `Car::step`s: the
+/// run's states and outputs after every step, and after `finish` (twice, and once mid-run) each
+/// car's state, metrics, step record and snapshot.
 #[test]
 fn lane_run_matches_cars_stepped_one_by_one() {
     use halfcar::model::car::LaneRun;
@@ -449,6 +450,10 @@ fn lane_run_matches_cars_stepped_one_by_one() {
         let mut cars = [a, b, c, d];
         let mut run = LaneRun::start(cars.each_ref().map(|c| &**c));
         for step in 0..10 {
+            if step == 4 {
+                // Writing back mid-run changes nothing of what follows.
+                run.finish(&mut cars);
+            }
             run.step(&mut cars, commands);
             for (l, car) in lone.iter_mut().enumerate() {
                 let rec = *car.step(commands[l]);
@@ -458,6 +463,7 @@ fn lane_run_matches_cars_stepped_one_by_one() {
                 assert_eq!(run.road().map(|r| r[l].to_bits()), rec.road.map(f64::to_bits), "{what}");
             }
         }
+        run.finish(&mut cars);
         run.finish(&mut cars);
         for (l, (g, c)) in group.iter().zip(&lone).enumerate() {
             assert_eq!(bits(g.state()), bits(c.state()), "car {l} period {period}");

@@ -12,8 +12,7 @@ pub struct LaneMetrics<const L: usize> {
     wk: WkLanes<L>,
     sum_sq: [Lanes<L>; 6],
     wk_sum_sq: Lanes<L>,
-    /// Samples recorded since the load (the same for every lane).
-    samples: u64,
+    samples: [u64; L],
     travel_hits: [[u32; L]; 2],
     beyond_travel: [[bool; L]; 2],
     liftoff_steps: [[u32; L]; 2],
@@ -29,7 +28,7 @@ impl<const L: usize> LaneMetrics<L> {
             wk: WkLanes::load(m.map(|m| &m.wk)),
             sum_sq: std::array::from_fn(|i| t.map(|t| t.sum_sq[i])),
             wk_sum_sq: t.map(|t| t.wk_sum_sq),
-            samples: 0,
+            samples: t.map(|t| t.samples),
             travel_hits: std::array::from_fn(|c| t.map(|t| t.travel_hits[c])),
             beyond_travel: std::array::from_fn(|c| t.map(|t| t.beyond_travel[c])),
             liftoff_steps: std::array::from_fn(|c| t.map(|t| t.liftoff_steps[c])),
@@ -58,7 +57,9 @@ impl<const L: usize> LaneMetrics<L> {
         for l in 0..L {
             self.wk_sum_sq[l] += weighted[l] * weighted[l];
         }
-        self.samples += 1;
+        for n in &mut self.samples {
+            *n += 1;
+        }
         for c in 0..2 {
             for l in 0..L {
                 let beyond = o.deflection[c][l].abs() > travel_limit[l];
@@ -70,7 +71,8 @@ impl<const L: usize> LaneMetrics<L> {
         }
     }
 
-    /// Write the accumulators back into the metrics they were loaded from.
+    /// Write the accumulators into the metrics they were loaded from (all of them: storing twice
+    /// stores the same).
     #[inline(always)]
     pub fn store(&self, mut m: [&mut Metrics; L]) {
         self.wk.store(m.each_mut().map(|m| &mut m.wk));
@@ -78,7 +80,7 @@ impl<const L: usize> LaneMetrics<L> {
             let t = &mut m.totals;
             t.sum_sq = self.sum_sq.map(|v| v[l]);
             t.wk_sum_sq = self.wk_sum_sq[l];
-            t.samples += self.samples;
+            t.samples = self.samples[l];
             t.travel_hits = self.travel_hits.map(|v| v[l]);
             t.beyond_travel = self.beyond_travel.map(|v| v[l]);
             t.liftoff_steps = self.liftoff_steps.map(|v| v[l]);

@@ -410,7 +410,8 @@ impl<const L: usize> LaneRun<L> {
         &self.road
     }
 
-    /// End the run: the states, metrics and last step records into `cars` (the run's).
+    /// The states, metrics and last step records into `cars` (the run's): what they would hold
+    /// after their own steps. Idempotent, and the run may go on after it.
     #[inline(always)]
     pub fn finish(&self, cars: &mut [&mut Car; L]) {
         self.metrics.store(cars.each_mut().map(|c| &mut c.metrics));
