@@ -1,6 +1,6 @@
 //! The metrics of `L` cars in lock-step, held lane by lane over a run of plant steps.
 use crate::metrics::iso2631::WkLanes;
-use crate::metrics::Metrics;
+use crate::metrics::{indicator_lanes, Metrics};
 use crate::model::plant::{LaneOutputs, Lanes};
 
 /// [`Metrics`] of `L` cars in lanes: loaded once for a run of samples ([`LaneMetrics::load`]),
@@ -46,9 +46,7 @@ impl<const L: usize> LaneMetrics<L> {
         travel_limit: &Lanes<L>,
         static_load: &[Lanes<L>; 2],
     ) {
-        let indicators =
-            [&o.body_acc, &o.pitch_acc, &o.deflection[0], &o.deflection[1], &o.tire_load[0], &o.tire_load[1]];
-        for (acc, v) in self.sum_sq.iter_mut().zip(indicators) {
+        for (acc, v) in self.sum_sq.iter_mut().zip(indicator_lanes(o)) {
             for l in 0..L {
                 acc[l] += v[l] * v[l];
             }

@@ -7,7 +7,7 @@ pub mod wk_bank;
 
 use crate::metrics::iso2631::WkFilter;
 use crate::metrics::lanes::LaneMetrics;
-use crate::model::plant::Outputs;
+use crate::model::plant::{LaneOutputs, Lanes, Outputs};
 use serde::{Deserialize, Serialize};
 
 /// Names of the six indicators, in the order of [`indicators`].
@@ -18,7 +18,13 @@ pub const INDICATORS: [&str; 6] =
 /// deflection (m), front and rear dynamic tire load (N).
 #[inline]
 pub fn indicators(o: &Outputs) -> [f64; 6] {
-    [o.body_acc, o.pitch_acc, o.deflection[0], o.deflection[1], o.tire_load[0], o.tire_load[1]]
+    indicator_lanes(&o.into()).map(|[v]| *v)
+}
+
+/// [`indicators`] per lane, in the same order.
+#[inline]
+pub fn indicator_lanes<const L: usize>(o: &LaneOutputs<L>) -> [&Lanes<L>; 6] {
+    [&o.body_acc, &o.pitch_acc, &o.deflection[0], &o.deflection[1], &o.tire_load[0], &o.tire_load[1]]
 }
 
 /// Accumulators over one run or episode.

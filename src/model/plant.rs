@@ -397,9 +397,7 @@ impl<const L: usize> LaneOutputs<L> {
             tire_load: self.tire_load.map(|v| v[l]),
         }
     }
-}
 
-impl<const L: usize> LaneOutputs<L> {
     /// Lane `l` from `o[l]`.
     #[inline(always)]
     pub fn gather(o: [&Outputs; L]) -> Self {
