@@ -59,8 +59,9 @@ pub struct LaneParams<const L: usize> {
     unsprung_mass: [Lanes<L>; 2],
     body_mass: Lanes<L>,
     pitch_inertia: Lanes<L>,
-    /// [`DamperLaw::Signed`] (`q(v) = v|v|`), else `q(v) = v²`.
-    signed: [bool; L],
+    /// The bits of `v` that `q(v) = v · (v & mask)` keeps of its second factor: all but the sign
+    /// for [`DamperLaw::Signed`] (`v|v|`), all of them otherwise (`v²`).
+    damper_mask: [u64; L],
 }
 
 impl<const L: usize> LaneParams<L> {
@@ -80,7 +81,7 @@ impl<const L: usize> LaneParams<L> {
             unsprung_mass: z2,
             body_mass: z,
             pitch_inertia: z,
-            signed: [false; L],
+            damper_mask: [0; L],
         };
         for (l, p) in p.iter().enumerate() {
             (q.a[l], q.b[l], q.body_mass[l], q.pitch_inertia[l]) = (p.a, p.b, p.body_mass, p.pitch_inertia);
@@ -90,7 +91,7 @@ impl<const L: usize> LaneParams<L> {
                 (p.cs_front, p.cs_rear, p.csn_front, p.csn_rear);
             (q.kt[0][l], q.kt[1][l], q.ct[0][l], q.ct[1][l]) = (p.kt_front, p.kt_rear, p.ct_front, p.ct_rear);
             (q.unsprung_mass[0][l], q.unsprung_mass[1][l]) = (p.unsprung_mass_front, p.unsprung_mass_rear);
-            q.signed[l] = p.damper_law == DamperLaw::Signed;
+            q.damper_mask[l] = if p.damper_law == DamperLaw::Signed { !(1 << 63) } else { !0 };
         }
         q
     }
@@ -173,7 +174,7 @@ fn passive_force_lanes<const L: usize>(
     for c in 0..2 {
         for l in 0..L {
             let (d, v) = (d[c][l], dd[c][l]);
-            let q = v * if p.signed[l] { v.abs() } else { v };
+            let q = v * f64::from_bits(v.to_bits() & p.damper_mask[l]);
             f[c][l] = -(p.ks[c][l] * d + p.ksn[c][l] * (d * d * d)) - (p.cs[c][l] * v + p.csn[c][l] * q);
         }
     }
