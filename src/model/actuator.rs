@@ -31,10 +31,24 @@ impl Actuator {
         let max_change = p.actuator_rate_limit * dt;
         let blend = if p.actuator_tau > 0.0 { 1.0 - (-dt / p.actuator_tau).exp() } else { 1.0 };
         for (f, u) in self.force.iter_mut().zip(cmd) {
-            let target = u.clamp(-p.force_limit, p.force_limit);
-            let change = (blend * (target - *f)).clamp(-max_change, max_change);
+            let target = clip(u, p.force_limit);
+            let change = clip(blend * (target - *f), max_change);
             *f += change;
         }
         self.force
     }
+}
+
+/// `x` clipped to `±limit` (`limit ≥ 0`, validated with the parameters): `f64::clamp` without
+/// its check of the bounds, which it would make at every plant step; NaN stays NaN as there.
+#[inline(always)]
+pub fn clip(x: f64, limit: f64) -> f64 {
+    let mut v = x;
+    if v < -limit {
+        v = -limit;
+    }
+    if v > limit {
+        v = limit;
+    }
+    v
 }

@@ -176,6 +176,6 @@ impl FaultState {
             FaultKind::Bias { force_n } => force + force_n,
             FaultKind::Stuck => *self.frozen.get_or_insert(force),
         };
-        out.clamp(-limit, limit)
+        super::actuator::clip(out, limit)
     }
 }
