@@ -154,6 +154,9 @@ impl Fleet {
     #[inline(always)]
     fn period_lanes_body(&mut self, drawn: bool) {
         let k0 = self.step;
+        // The forces and step as values known at run time, as the env's are (not constants the
+        // compiler could fold into the RK4 step).
+        let (u, dt) = black_box(([[U[0]; L], [U[1]; L]], [DT; L]));
         for g in 0..self.x.len() / L {
             // The states in lanes for the whole period, as the env's lane run keeps them.
             let mut x = plant::to_lanes(&std::array::from_fn(|l| self.x[g * L + l]));
@@ -166,7 +169,7 @@ impl Fleet {
                         (start[c][l], end[c][l]) = (a[c], b[c]);
                     }
                 }
-                plant::rk4_step_in_lanes(&self.lanes, &mut x, start, end, [[U[0]; L], [U[1]; L]], [DT; L]);
+                plant::rk4_step_in_lanes(&self.lanes, &mut x, start, end, u, dt);
             }
             for l in 0..L {
                 self.x[g * L + l] = plant::lane_state(&x, l);

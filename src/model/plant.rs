@@ -322,25 +322,13 @@ pub fn rk4_step_in_lanes<const L: usize>(
         }
         y
     };
-    // `k1 + 2 k2 + 2 k3 + k4`, summed left to right as each stage ends, so that only the sum and
-    // the newest stage are live (fewer registers spilled than with all four kept to the end).
-    let add = |sum: &mut LaneState<L>, k: &LaneState<L>| {
-        for i in 0..STATE_DIM {
-            for l in 0..L {
-                sum[i][l] += 2.0 * k[i][l];
-            }
-        }
-    };
     let k1 = derivative_lanes(p, xs, &r0, &us);
-    let mut sum = k1;
     let k2 = derivative_lanes(p, &stage(&half, &k1), &rh, &us);
-    add(&mut sum, &k2);
     let k3 = derivative_lanes(p, &stage(&half, &k2), &rh, &us);
-    add(&mut sum, &k3);
     let k4 = derivative_lanes(p, &stage(&dt, &k3), &r1, &us);
     for i in 0..STATE_DIM {
         for l in 0..L {
-            xs[i][l] += dt[l] / 6.0 * (sum[i][l] + k4[i][l]);
+            xs[i][l] += dt[l] / 6.0 * (k1[i][l] + 2.0 * k2[i][l] + 2.0 * k3[i][l] + k4[i][l]);
         }
     }
 }
