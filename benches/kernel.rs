@@ -3,7 +3,8 @@
 //! ([`plant::rk4_step`], [`plant::rk4_step_in_lanes`]) under the ISO 8608 class B road at 60 km/h as
 //! the exactly sampled first-order (OU) process of `halfcar::model::road` (coefficients from
 //! [`road::sampled_first_order`], update `z⁺ = decay z + sigma ξ`), the rear wheel on a delay ring
-//! of the front (linear interpolation, as `RoadState`). No actuator, faults, metrics, reward,
+//! of the front (linear interpolation, as `RoadState`), the forces held at `U` and handed to the step
+//! with `DT` as run-time values, as the env's are. No actuator, faults, metrics, reward,
 //! observation. `cargo bench --bench kernel`; throughput is plant steps (car × substep), so
 //! criterion's time per element is ns per plant step per car.
 //!
