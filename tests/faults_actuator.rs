@@ -304,3 +304,19 @@ fn stuck_fault_installed_by_set_fault_freezes_at_its_own_onset() {
     assert_eq!(first.force[0], 100.0);
     assert_eq!(second.force[0], 500.0, "new stuck fault delivered {} N", second.force[0]);
 }
+
+proptest::proptest! {
+    /// `actuator::clip` is `f64::clamp(x, −limit, limit)` bit for bit for every limit the
+    /// parameters allow (`≥ 0`, inf included) and every `x` (NaN and ±inf included).
+    #[test]
+    fn clip_is_clamp_bit_for_bit(
+        x in proptest::prop_oneof![
+            proptest::num::f64::ANY,
+            proptest::sample::select(vec![f64::NAN, f64::INFINITY, f64::NEG_INFINITY, 0.0, -0.0]),
+        ],
+        limit in proptest::prop_oneof![0.0f64..1e4, proptest::sample::select(vec![0.0, f64::INFINITY])],
+    ) {
+        let (got, want) = (halfcar::model::actuator::clip(x, limit), x.clamp(-limit, limit));
+        proptest::prop_assert_eq!(got.to_bits(), want.to_bits(), "x = {}, limit = {}", x, limit);
+    }
+}

@@ -506,3 +506,28 @@ fn diverged_lanes_flags_each_lane_as_the_scalar_test() {
         assert_eq!(flags[l], sim::diverged(&x[l], [0.0, 0.0]), "lane {l}");
     }
 }
+
+proptest::proptest! {
+    /// The passive force at each corner is `−(ks d + ksn d³) − (cs v + csn q(v))` with
+    /// `q(v) = v|v|` for the signed damper and `v²` for the literal one, bit for bit (the lane
+    /// kernel takes `|v|` by masking the sign bit), at any deflection and rate, signed zeros too.
+    #[test]
+    fn passive_force_is_the_damper_law_bit_for_bit(
+        d in proptest::array::uniform2(-0.2f64..0.2),
+        v in proptest::array::uniform2(proptest::prop_oneof![-3.0f64..3.0, proptest::strategy::Just(-0.0)]),
+        literal: bool,
+    ) {
+        let law = if literal { DamperLaw::Literal } else { DamperLaw::Signed };
+        let p = Params { damper_law: law, ..Params::default() };
+        let f = plant::passive_force(&p, d, v);
+        let ks = [p.ks_front, p.ks_rear];
+        let ksn = [p.ksn_front, p.ksn_rear];
+        let cs = [p.cs_front, p.cs_rear];
+        let csn = [p.csn_front, p.csn_rear];
+        for c in 0..2 {
+            let q = if literal { v[c] * v[c] } else { v[c] * v[c].abs() };
+            let want = -(ks[c] * d[c] + ksn[c] * (d[c] * d[c] * d[c])) - (cs[c] * v[c] + csn[c] * q);
+            proptest::prop_assert_eq!(f[c].to_bits(), want.to_bits(), "corner {} ({:?})", c, law);
+        }
+    }
+}
