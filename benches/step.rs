@@ -176,11 +176,12 @@ fn account<M: Measurement>(c: &mut Criterion<M>) {
                 for (k, (a, fs)) in acts.iter_mut().enumerate() {
                     for s in 0..SUBSTEPS {
                         let t = (k * SUBSTEPS + s) as f64 * DT;
+                        let before = a.force();
                         let healthy = a.step(&p, black_box([10.0, -5.0]), DT);
                         let faults = fault.actuators();
                         let f = [
-                            fs[0].apply(&faults[0], t, healthy[0], p.force_limit),
-                            fs[1].apply(&faults[1], t, healthy[1], p.force_limit),
+                            fs[0].apply(&faults[0], t, healthy[0], before[0], p.force_limit),
+                            fs[1].apply(&faults[1], t, healthy[1], before[1], p.force_limit),
                         ];
                         black_box((f, faults[0].effectiveness(t), faults[1].effectiveness(t)));
                     }

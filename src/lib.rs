@@ -4,6 +4,7 @@
 //! * [`model`]: the car (parameters, plant, actuators, roads, faults, linearisation);
 //! * [`metrics`]: the RMS indicators and the ISO 2631 Wk filter;
 //! * [`control`]: the reference controllers (sliding-mode family, RBF scheduling, FTC, LQR);
+//! * [`diagnosis`]: the reference actuator fault detector (from the sensors);
 //! * [`fractional`]: Grünwald–Letnikov and Oustaloup operators;
 //! * [`sim`]: one car, one run; [`rl`]: the RL episode, the batch of cars, samplers, policies;
 //! * [`snapshot`]: the byte format of saved states; [`memory`]: bounded allocations;
@@ -17,6 +18,7 @@
 
 pub mod cache;
 pub mod control;
+pub mod diagnosis;
 pub mod error;
 pub mod fractional;
 pub mod memory;

@@ -259,7 +259,7 @@ fn drift_loses_effectiveness_linearly_down_to_its_floor() {
     for (t, expect) in [(0.0, 1.0), (1.99, 1.0), (2.0, 1.0), (3.0, 0.9), (5.0, 0.7), (6.0, 0.6), (50.0, 0.6)]
     {
         assert!((a.effectiveness(t) - expect).abs() < 1e-12, "t = {t}: {}", a.effectiveness(t));
-        let out = state.apply(&a, t, 1000.0, 3000.0);
+        let out = state.apply(&a, t, 1000.0, 1000.0, 3000.0);
         assert!((out - 1000.0 * expect).abs() < 1e-9, "t = {t}: apply gives {out}");
     }
     let bad = ActuatorFault { kind: FaultKind::Drift { rate_per_s: -1.0, floor: 0.5 }, onset_s: 0.0 };

@@ -63,15 +63,18 @@ fn bias_fault_adds_constant() {
     }
 }
 
-/// Stuck fault: from the onset the force stays at the value delivered at the onset step,
-/// whatever is commanded later.
+/// Stuck fault: from the onset the force stays at the value delivered just before it (the
+/// previous step's), whatever is commanded at the onset or later: no command can pick it.
 #[test]
-fn stuck_fault_freezes_force_at_onset_value() {
+fn stuck_fault_freezes_force_delivered_before_onset() {
     let recs = run(Params::default(), front(FaultKind::Stuck), 800, command);
     let first = recs.iter().position(|r| step_start(r) >= ONSET).unwrap();
     assert_eq!(first, 251);
-    let frozen = recs[first].force[0];
-    assert_relative_eq!(frozen, recs[first].command[0], max_relative = 1e-12);
+    let frozen = recs[first - 1].force[0];
+    assert!(
+        (recs[first].command[0] - frozen).abs() > 1.0,
+        "the onset's command differs from the frozen force"
+    );
     let commands: Vec<f64> = recs[first..].iter().map(|r| r.command[0]).collect();
     let spread = commands.iter().cloned().fold(f64::NEG_INFINITY, f64::max)
         - commands.iter().cloned().fold(f64::INFINITY, f64::min);
@@ -83,6 +86,23 @@ fn stuck_fault_freezes_force_at_onset_value() {
     for r in &recs[..first] {
         assert_relative_eq!(r.force[0], r.command[0], max_relative = 1e-12, epsilon = 1e-9);
     }
+}
+
+/// With a lagging actuator a stuck fault freezes the lagged force of the onset instant, not the
+/// command: a step command of 2 kN at the onset leaves the force where the lag had it.
+#[test]
+fn stuck_fault_freezes_lagged_force_not_the_onset_command() {
+    let params = Params { actuator_tau: 0.02, ..Params::default() };
+    let cmd = |k: usize| if (k as f64) * DT < ONSET { [300.0, 0.0] } else { [2000.0, 0.0] };
+    let recs = run(params.clone(), front(FaultKind::Stuck), 400, cmd);
+    let healthy = run(params, Fault::default(), 400, cmd);
+    let first = recs.iter().position(|r| step_start(r) >= ONSET).unwrap();
+    let before = healthy[first - 1].force[0];
+    assert!(before > 250.0 && before < 300.0, "the lag had reached {before} N");
+    for r in &recs[first..] {
+        assert_eq!(r.force[0], before);
+    }
+    assert!(healthy[399].force[0] > 1900.0, "healthy, the lag follows the command");
 }
 
 /// Dead actuator delivers nothing after the onset and reports effectiveness 0.
@@ -244,11 +264,11 @@ fn effectiveness_reports_delta_zero_one() {
         assert_eq!(f.effectiveness(1.999), 1.0, "{kind:?} before onset");
         assert_eq!(f.effectiveness(2.1), eff, "{kind:?} after onset");
         let mut st = FaultState::default();
-        assert_eq!(st.apply(&f, 1.0, 800.0, 3000.0), 800.0);
-        let out = st.apply(&f, 2.1, 800.0, 3000.0);
+        assert_eq!(st.apply(&f, 1.0, 800.0, 700.0, 3000.0), 800.0);
+        let out = st.apply(&f, 2.1, 800.0, 700.0, 3000.0);
         let expected = match kind {
             FaultKind::Bias { force_n } => 800.0 + force_n,
-            FaultKind::Stuck => 800.0,
+            FaultKind::Stuck => 700.0,
             _ => eff * 800.0,
         };
         assert_relative_eq!(out, expected, max_relative = 1e-12);
@@ -288,21 +308,22 @@ fn stuck_twice(reset_between: bool) -> (StepRecord, StepRecord) {
     (first, *car.last())
 }
 
-/// After `reset`, a stuck actuator freezes at the force of the new episode's onset (500 N here).
+/// After `reset`, a stuck actuator freezes at the force delivered just before the new episode's
+/// onset (499 N here, the command of the step before the one starting at 0.5 s).
 #[test]
 fn stuck_value_is_forgotten_on_reset() {
     let (first, second) = stuck_twice(true);
-    assert_eq!(first.force[0], 100.0);
-    assert_eq!(second.force[0], 500.0);
+    assert_eq!(first.force[0], 99.0);
+    assert_eq!(second.force[0], 499.0);
 }
 
-/// A stuck fault installed by `set_fault` freezes at the force at its own onset (500 N), not at
-/// the value frozen by an earlier, already replaced stuck fault (100 N).
+/// A stuck fault installed by `set_fault` freezes at the force just before its own onset
+/// (499 N), not at the value frozen by an earlier, already replaced stuck fault (99 N).
 #[test]
 fn stuck_fault_installed_by_set_fault_freezes_at_its_own_onset() {
     let (first, second) = stuck_twice(false);
-    assert_eq!(first.force[0], 100.0);
-    assert_eq!(second.force[0], 500.0, "new stuck fault delivered {} N", second.force[0]);
+    assert_eq!(first.force[0], 99.0);
+    assert_eq!(second.force[0], 499.0, "new stuck fault delivered {} N", second.force[0]);
 }
 
 proptest::proptest! {

@@ -158,7 +158,7 @@ fn another_format_version_is_refused_with_both_versions_named() {
 /// writer.
 #[test]
 fn hand_written_snapshots_are_refused_naming_their_version_and_writer() {
-    assert_eq!(FORMAT_VERSION, 7);
+    assert_eq!(FORMAT_VERSION, 8);
     for version in [3u32, 4] {
         let mut old = MAGIC.to_vec();
         old.extend_from_slice(&version.to_le_bytes());
@@ -172,7 +172,7 @@ fn hand_written_snapshots_are_refused_naming_their_version_and_writer() {
         let err = load(&old).unwrap_err().to_string();
         assert!(
             err.contains(&format!("{version} (written by halfcar 0.1.0)"))
-                && err.contains("format version 7"),
+                && err.contains("format version 8"),
             "{err}"
         );
     }

@@ -115,6 +115,19 @@ class ReferencePolicy:
         actions = self._core.reference_actions(self._id)
         return (actions[0] if self._single else actions), state
 
+    def diagnosis(self) -> dict[str, np.ndarray] | None:
+        """The fault diagnosis behind the last :meth:`predict`, for a controller that diagnoses
+        faults (``lqg_ftc``; ``None`` for the others): ``alarm`` (bool), ``kind`` (int codes of
+        ``halfcar_gym.FAULT_KIND_NAMES``), ``effectiveness`` and ``bias_n`` (the estimated force
+        offset, N; a stuck actuator's force), each ``(num_envs, 2)`` front and rear (``(2,)`` for
+        a single env): the per-step output :func:`halfcar_gym.fdi.score` takes."""
+        if self._id is None:
+            raise ValueError("diagnosis() on a closed ReferencePolicy")
+        out = self._core.reference_diagnosis(self._id)
+        if out is None or not self._single:
+            return out
+        return {key: value[0] for key, value in out.items()}
+
     def close(self) -> None:
         """Free the per-car controllers (the policy cannot predict afterwards)."""
         if self._id is not None:

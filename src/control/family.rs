@@ -3,9 +3,11 @@
 //! LQR yardsticks (privileged: full state and the front road's recent heights; [`super::lqr`]).
 use super::ftc::{EffectivenessEstimator, FtcParams, FtcSnapshot};
 use super::lqg::LqgSnapshot;
+use super::lqg_ftc::{LqgFtc, LqgFtcSnapshot};
 use super::lqr::{Lqr, LqrIndependentRoad, LqrKnows, LqrParams};
 use super::rbf::{RbfGain, RbfParams, RbfSnapshot};
 use super::sliding::{ForceSplit, LawSnapshot, SlidingModeLaw, SlidingParams};
+use crate::diagnosis::{ActuatorDiagnosis, DiagnosisParams};
 use crate::error::{Error, Result};
 use crate::model::car::Car;
 use crate::model::road::RoadSnapshot;
@@ -49,6 +51,12 @@ pub trait Controller: Send + Sync {
     /// The equivalent control's damper weights `[front, rear]` (in `[0, 1]`) of the last
     /// command, for a controller that schedules them; `None` (the law's own) for the others.
     fn damper_weights(&self) -> Option<[f64; 2]> {
+        None
+    }
+
+    /// The fault diagnosis `[front, rear]` behind the last command, for a controller that
+    /// diagnoses faults (`lqg_ftc`); `None` for the others.
+    fn diagnosis(&self) -> Option<[ActuatorDiagnosis; 2]> {
         None
     }
 
@@ -110,6 +118,8 @@ pub enum ControllerSnapshot<'a> {
         /// The `lqr` it tracks.
         lqr: Option<RoadSnapshot<'a>>,
     },
+    /// `lqg_ftc`: the filter's, the detector's and the design's memory.
+    LqgFtc(Box<LqgFtcSnapshot>),
 }
 
 impl ControllerSnapshot<'_> {
@@ -122,6 +132,7 @@ impl ControllerSnapshot<'_> {
             ControllerSnapshot::Lqr(_) => "lqr",
             ControllerSnapshot::Lqg(_) => "lqg",
             ControllerSnapshot::DamperTracksLqr { .. } => "fosmc_lqr_damper",
+            ControllerSnapshot::LqgFtc(_) => "lqg_ftc",
         };
         crate::snapshot::corrupt(format!("the state of {kind} for a controller of another kind"))
     }
@@ -157,10 +168,13 @@ pub enum ControllerKind {
     FosmcLqrDamper,
     /// The same tracking `lqr_fault_aware` (privileged: also told the true faults).
     FosmcLqrFaultAwareDamper,
+    /// `Lqg` with the reference fault detector and reconfiguration for the faults it finds (not
+    /// privileged: the sensors and its commands).
+    LqgFtc,
 }
 
 /// Names, in the order of [`ControllerKind`].
-pub const CONTROLLER_NAMES: [&str; 12] = [
+pub const CONTROLLER_NAMES: [&str; 13] = [
     "passive",
     "smc",
     "fosmc",
@@ -173,10 +187,11 @@ pub const CONTROLLER_NAMES: [&str; 12] = [
     "lqg",
     "fosmc_lqr_damper",
     "fosmc_lqr_fault_aware_damper",
+    "lqg_ftc",
 ];
 
 /// Every kind, in the order of [`CONTROLLER_NAMES`].
-pub const CONTROLLER_KINDS: [ControllerKind; 12] = [
+pub const CONTROLLER_KINDS: [ControllerKind; 13] = [
     ControllerKind::Passive,
     ControllerKind::Smc,
     ControllerKind::Fosmc,
@@ -189,6 +204,7 @@ pub const CONTROLLER_KINDS: [ControllerKind; 12] = [
     ControllerKind::Lqg,
     ControllerKind::FosmcLqrDamper,
     ControllerKind::FosmcLqrFaultAwareDamper,
+    ControllerKind::LqgFtc,
 ];
 
 /// Preview of `lqr_preview` by default, s.
@@ -221,6 +237,7 @@ impl ControllerKind {
                 | ControllerKind::LqrFaultAware
                 | ControllerKind::LqrIndependentRoad
                 | ControllerKind::Lqg
+                | ControllerKind::LqgFtc
         )
     }
 
@@ -261,6 +278,8 @@ pub struct ControllerConfig {
     pub ftc: FtcParams,
     /// Cost weights and design speed (used by `lqr`).
     pub lqr: LqrParams,
+    /// The fault detector (used by `lqg_ftc`).
+    pub fdi: DiagnosisParams,
 }
 
 impl ControllerConfig {
@@ -276,6 +295,7 @@ impl ControllerConfig {
                 preview_s: if kind == ControllerKind::LqrPreview { DEFAULT_PREVIEW_S } else { 0.0 },
                 ..LqrParams::default()
             },
+            fdi: DiagnosisParams::default(),
         }
     }
 
@@ -285,6 +305,7 @@ impl ControllerConfig {
         self.rbf.validate()?;
         self.ftc.validate()?;
         self.lqr.validate()?;
+        self.fdi.validate()?;
         if self.kind != ControllerKind::LqrPreview && self.lqr.preview_s != 0.0 {
             return Err(Error::range("lqr_preview_s", self.lqr.preview_s, "0 (a preview is lqr_preview's)"));
         }
@@ -313,6 +334,7 @@ impl ControllerConfig {
             ControllerKind::LqrFaultAware => Box::new(Lqr::new(LqrKnows::Faults, self.lqr, dt)?),
             ControllerKind::LqrIndependentRoad => Box::new(LqrIndependentRoad::new(self.lqr, dt)?),
             ControllerKind::Lqg => Box::new(super::lqg::Lqg::new(self.lqr, dt)?),
+            ControllerKind::LqgFtc => Box::new(LqgFtc::new(self.lqr, self.fdi, dt)?),
             ControllerKind::Smc | ControllerKind::Fosmc => Box::new(FixedGain { law: law()? }),
             ControllerKind::FosmcLqrDamper | ControllerKind::FosmcLqrFaultAwareDamper => {
                 let knows = if self.kind == ControllerKind::FosmcLqrDamper {

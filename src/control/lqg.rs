@@ -273,14 +273,38 @@ impl Controller for Lqg {
     }
 
     fn command(&mut self, car: &Car) -> [f64; 2] {
+        let Some(d) = self.filter(car, None) else { return [0.0; 2] };
+        let u = self.optimal_gain(&d);
+        self.hold(car, u)
+    }
+}
+
+impl Lqg {
+    /// The design for `car` (from the shared cache when the car changed), `None` where the
+    /// speed's register is too long for the dense filter.
+    fn design_for(&mut self, car: &Car) -> Option<Arc<LqgDesign>> {
         let spec = RegisterSpec::for_car(car, &LqrParams { preview_s: 0.0, ..self.params }, self.period);
         if self.design.as_ref().is_none_or(|d| d.spec != spec || d.sensor_noise != self.sensor_noise) {
             self.design = shared_design(&spec, self.sensor_noise);
         }
-        let Some(d) = self.design.clone() else { return [0.0; 2] };
+        self.design.clone()
+    }
+
+    /// Advance the filter over the control period `car` just drove and update it with the
+    /// sensors at its end. `forces` are the delivered forces (N) the model takes over the period
+    /// and at its last plant step; `None` takes the last command for both (healthy actuators).
+    /// Returns the design in use.
+    pub(crate) fn filter(
+        &mut self,
+        car: &Car,
+        forces: Option<([f64; 2], [f64; 2])>,
+    ) -> Option<Arc<LqgDesign>> {
+        let d = self.design_for(car)?;
+        let (period_force, end_force) = forces.unwrap_or((self.last, self.last));
         let m = d.spec.register_len();
         let n = d.spec.period_steps;
-        if !self.started || self.ring.len() != m {
+        let fresh = !self.started || self.ring.len() != m;
+        if fresh {
             // The episode starts at rest at static equilibrium on a level road.
             self.x = [0.0; STATE_DIM];
             self.ring.clear();
@@ -294,8 +318,8 @@ impl Controller for Lqg {
             let mut next = [0.0; STATE_DIM];
             for (i, v) in next.iter_mut().enumerate() {
                 let row = &d.ax[i * n_z..(i + 1) * n_z];
-                *v = d.bx[(i, 0)] * self.last[0]
-                    + d.bx[(i, 1)] * self.last[1]
+                *v = d.bx[(i, 0)] * period_force[0]
+                    + d.bx[(i, 1)] * period_force[1]
                     + dot_state(row, &self.x, &self.ring, self.head);
             }
             self.x = next;
@@ -305,12 +329,13 @@ impl Controller for Lqg {
                 self.ring[(self.head + i) % m] = head_value * d.decay.powi((n - i) as i32);
             }
         }
+        let end_force = if fresh { [0.0; 2] } else { end_force };
         self.started = true;
         // Update with the measurements.
         let y = Lqg::measure(car);
         let mut innovation = [0.0; SENSORS];
         for (r, e) in innovation.iter_mut().enumerate() {
-            let mut predicted = d.d[(r, 0)] * self.last[0] + d.d[(r, 1)] * self.last[1];
+            let mut predicted = d.d[(r, 0)] * end_force[0] + d.d[(r, 1)] * end_force[1];
             for j in 0..STATE_DIM {
                 predicted += d.c[(r, j)] * self.x[j];
             }
@@ -331,8 +356,25 @@ impl Controller for Lqg {
         for (i, v) in self.ring[..head].iter_mut().enumerate() {
             *v += gain(STATE_DIM + wrapped + i);
         }
-        let n_z = STATE_DIM + m;
-        let u = [0, 1].map(|k| -dot_state(&d.k[k * n_z..(k + 1) * n_z], &self.x, &self.ring, self.head));
+        Some(d)
+    }
+
+    /// The healthy optimum's forces (N) on the filter's estimate.
+    pub(crate) fn optimal_gain(&self, d: &LqgDesign) -> [f64; 2] {
+        let n_z = STATE_DIM + d.spec.register_len();
+        [0, 1].map(|k| -dot_state(&d.k[k * n_z..(k + 1) * n_z], &self.x, &self.ring, self.head))
+    }
+
+    /// The estimate of the plant state and the register entry `i` (front road `i` plant steps
+    /// ago, m).
+    pub(crate) fn estimate(&self) -> (&[f64; STATE_DIM], impl Fn(usize) -> f64 + '_) {
+        let len = self.ring.len();
+        (&self.x, move |i| self.ring[(self.head + i) % len])
+    }
+
+    /// `u` (N) with non-finite values as 0, remembered clamped to the force limit as the last
+    /// command; returns `u`.
+    pub(crate) fn hold(&mut self, car: &Car, u: [f64; 2]) -> [f64; 2] {
         let u = u.map(|v| if v.is_finite() { v } else { 0.0 });
         self.last = u.map(|v| v.clamp(-car.params().force_limit, car.params().force_limit));
         u

@@ -5,6 +5,7 @@
 pub mod family;
 pub mod ftc;
 pub mod lqg;
+pub mod lqg_ftc;
 pub mod lqr;
 pub mod rbf;
 pub mod reference;

@@ -186,12 +186,13 @@ impl Car {
     fn begin_step(&mut self, command: [f64; 2]) -> PlantStepStart {
         let p = &self.params;
         let t = self.time();
+        let before = self.actuator.force();
         let healthy = self.actuator.step(p, command, self.dt);
         let faults = self.fault.actuators();
         let [front, rear] = &mut self.fault_state;
         let force = [
-            front.apply(&faults[0], t, healthy[0], p.force_limit),
-            rear.apply(&faults[1], t, healthy[1], p.force_limit),
+            front.apply(&faults[0], t, healthy[0], before[0], p.force_limit),
+            rear.apply(&faults[1], t, healthy[1], before[1], p.force_limit),
         ];
         let start = self.road.heights();
         let end = self.road.advance();

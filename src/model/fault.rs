@@ -19,7 +19,8 @@ pub enum FaultKind {
         /// The extra force, N.
         force_n: f64,
     },
-    /// Seized: the force stays at its value at the onset, whatever is commanded.
+    /// Seized: the force stays at what the actuator delivered at the onset instant (just before
+    /// it, its lag included), whatever is commanded from then on.
     Stuck,
     /// Dead actuator: `δ = 0`.
     Dead,
@@ -160,10 +161,13 @@ impl FaultState {
         FaultState { frozen }
     }
 
-    /// The force that reaches the car at time `t` (s) when the healthy actuator delivers `force`
-    /// (N); the result is clipped to `±limit` (N), the actuator's physical range.
+    /// The force that reaches the car in the plant step starting at time `t` (s) when the healthy
+    /// actuator delivers `force` (N) in it and delivered `before` (N) at the step's start; the
+    /// result is clipped to `±limit` (N), the actuator's physical range. A stuck actuator
+    /// freezes at `before` of its first faulty step: the force of the onset instant, which no
+    /// command issued at or after the onset has moved.
     #[inline]
-    pub fn apply(&mut self, fault: &ActuatorFault, t: f64, force: f64, limit: f64) -> f64 {
+    pub fn apply(&mut self, fault: &ActuatorFault, t: f64, force: f64, before: f64, limit: f64) -> f64 {
         if !fault.is_active(t) {
             return force;
         }
@@ -174,7 +178,7 @@ impl FaultState {
             | FaultKind::Intermittent { .. }
             | FaultKind::Drift { .. } => fault.effectiveness(t) * force,
             FaultKind::Bias { force_n } => force + force_n,
-            FaultKind::Stuck => *self.frozen.get_or_insert(force),
+            FaultKind::Stuck => *self.frozen.get_or_insert(before),
         };
         super::actuator::clip(out, limit)
     }

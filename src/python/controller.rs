@@ -15,7 +15,7 @@ use crate::control::{ControllerConfig, ControllerKind};
 use crate::error::Error;
 
 /// Numeric keys of `controller_params`.
-const KEYS: [&str; 31] = [
+const KEYS: [&str; 36] = [
     "alpha",
     "lambda",
     "epsilon",
@@ -47,10 +47,15 @@ const KEYS: [&str; 31] = [
     "lqr_effort_scale",
     "lqr_preview_s",
     "lqg_sensor_noise",
+    "fdi_force_noise_n",
+    "fdi_cusum_drift",
+    "fdi_cusum_threshold",
+    "fdi_effectiveness_walk",
+    "fdi_offset_walk_n",
 ];
 
 fn slot<'a>(c: &'a mut ControllerConfig, key: &str) -> Option<&'a mut f64> {
-    let (s, r, f, l) = (&mut c.sliding, &mut c.rbf, &mut c.ftc, &mut c.lqr);
+    let (s, r, f, l, d) = (&mut c.sliding, &mut c.rbf, &mut c.ftc, &mut c.lqr, &mut c.fdi);
     Some(match key {
         "alpha" => &mut s.alpha,
         "lambda" => &mut s.lambda,
@@ -83,6 +88,11 @@ fn slot<'a>(c: &'a mut ControllerConfig, key: &str) -> Option<&'a mut f64> {
         "lqr_effort_scale" => &mut l.effort_scale,
         "lqr_preview_s" => &mut l.preview_s,
         "lqg_sensor_noise" => &mut l.sensor_noise,
+        "fdi_force_noise_n" => &mut d.force_noise_n,
+        "fdi_cusum_drift" => &mut d.cusum_drift,
+        "fdi_cusum_threshold" => &mut d.cusum_threshold,
+        "fdi_effectiveness_walk" => &mut d.effectiveness_walk,
+        "fdi_offset_walk_n" => &mut d.offset_walk_n,
         _ => return None,
     })
 }
@@ -108,7 +118,7 @@ fn is_sliding(key: &str) -> bool {
 }
 
 fn is_lqr(key: &str) -> bool {
-    key.starts_with("lqr_") || key.starts_with("lqg_")
+    key.starts_with("lqr_") || key.starts_with("lqg_") || key.starts_with("fdi_")
 }
 
 fn is_gain(key: &str) -> bool {
@@ -202,12 +212,16 @@ pub(crate) fn controller_defaults<'py>(py: Python<'py>, name: &str) -> PyResult<
     let out = PyDict::new(py);
     let lqr = config.kind.is_lqr();
     let preview = config.kind == ControllerKind::LqrPreview;
-    let lqg = config.kind == ControllerKind::Lqg;
+    let lqg = matches!(config.kind, ControllerKind::Lqg | ControllerKind::LqgFtc);
+    let fdi = config.kind == ControllerKind::LqgFtc;
     // The damper trackers: the sliding law's keys and the LQR's cost weights they track.
     let both = config.kind.tracks_lqr();
     let shown = |k: &str| {
         let family = if both { !(is_rbf(k) || k.starts_with("ftc_")) } else { is_lqr(k) == lqr };
-        family && (preview || k != "lqr_preview_s") && (lqg || k != "lqg_sensor_noise")
+        family
+            && (preview || k != "lqr_preview_s")
+            && (lqg || k != "lqg_sensor_noise")
+            && (fdi || !k.starts_with("fdi_"))
     };
     for key in KEYS.into_iter().filter(|k| shown(k)) {
         if let Some(v) = slot(&mut config, key) {
@@ -253,7 +267,7 @@ pub(crate) fn lqr_design<'py>(
 ) -> PyResult<Bound<'py, PyDict>> {
     let car = super::params::params_from(params)?;
     let config = config_from(controller, controller_params)?;
-    if !config.kind.is_lqr() || config.kind == ControllerKind::Lqg {
+    if !config.kind.is_lqr() || matches!(config.kind, ControllerKind::Lqg | ControllerKind::LqgFtc) {
         return Err(to_py(Error::invalid(
             "controller",
             controller,

@@ -5,7 +5,9 @@ use pyo3::types::{PyDict, PyString};
 
 use super::fault::Fault;
 use super::to_py;
-use crate::rl::fault_sampler::{episode_seed, fault_rng, FaultSamplerConfig, SampledKind, KIND_NAMES};
+use crate::rl::fault_sampler::{
+    episode_seed, fault_rng, FaultSamplerConfig, SampledActuators, SampledKind, KIND_NAMES,
+};
 
 /// Draws per car and episode which actuators fail, the kind (`gain`, `bias`, `stuck`, `dead`,
 /// `intermittent`, `drift`), its magnitude and its onset (s). `severity ∈ [0, 1]` scales the
@@ -53,7 +55,7 @@ impl FaultSampler {
     #[pyo3(signature = (
         severity=1.0, kinds=None, *, failure_probability=0.5, gain_min=0.2, bias_max_n=500.0,
         intermittent_period_s=None, intermittent_duty=None, intermittent_min=0.0,
-        drift_rate_per_s=None, drift_floor_min=0.2, onset_s=None
+        drift_rate_per_s=None, drift_floor_min=0.2, onset_s=None, actuators="both"
     ))]
     #[allow(clippy::too_many_arguments)]
     fn new(
@@ -68,6 +70,7 @@ impl FaultSampler {
         drift_rate_per_s: Option<&Bound<'_, PyAny>>,
         drift_floor_min: f64,
         onset_s: Option<&Bound<'_, PyAny>>,
+        actuators: &str,
     ) -> PyResult<Self> {
         let d = FaultSamplerConfig::default();
         let opt_pair = |name: &str, obj: Option<&Bound<'_, PyAny>>, default: (f64, f64)| match obj {
@@ -93,6 +96,7 @@ impl FaultSampler {
             drift_rate_per_s: opt_pair("drift_rate_per_s", drift_rate_per_s, d.drift_rate_per_s)?,
             drift_floor_min,
             onset_s: opt_pair("onset_s", onset_s, d.onset_s)?,
+            actuators: SampledActuators::parse(actuators).map_err(to_py)?,
         };
         cfg.validate().map_err(to_py)?;
         Ok(FaultSampler { cfg })
@@ -232,6 +236,18 @@ impl FaultSampler {
         self.update(|c| c.onset_s = p)
     }
 
+    /// Which actuators may fail: `both` (independently), `front`, `rear`, or `one` (either,
+    /// drawn per episode).
+    #[getter]
+    fn get_actuators(&self) -> &'static str {
+        self.cfg.actuators.name()
+    }
+    #[setter]
+    fn set_actuators(&mut self, v: &str) -> PyResult<()> {
+        let a = SampledActuators::parse(v).map_err(to_py)?;
+        self.update(|c| c.actuators = a)
+    }
+
     /// The settings as a dict: `FaultSampler(**d)` rebuilds the sampler.
     fn to_dict<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
         let c = &self.cfg;
@@ -247,6 +263,7 @@ impl FaultSampler {
         d.set_item("drift_rate_per_s", c.drift_rate_per_s)?;
         d.set_item("drift_floor_min", c.drift_floor_min)?;
         d.set_item("onset_s", c.onset_s)?;
+        d.set_item("actuators", c.actuators.name())?;
         Ok(d)
     }
 
@@ -277,11 +294,12 @@ impl FaultSampler {
     fn __repr__(&self) -> String {
         let c = &self.cfg;
         format!(
-            "FaultSampler(severity={:?}, kinds={:?}, failure_probability={:?}, onset_s={:?})",
+            "FaultSampler(severity={:?}, kinds={:?}, failure_probability={:?}, onset_s={:?}, actuators={:?})",
             c.severity,
             self.get_kinds(),
             c.failure_probability,
-            c.onset_s
+            c.onset_s,
+            c.actuators.name()
         )
     }
 }

@@ -3,8 +3,10 @@
 //! around each batch step, persistent output buffers copied into fresh numpy arrays.
 use std::borrow::Cow;
 
-use numpy::ndarray::ArrayView2;
-use numpy::{PyArray1, PyArray2, PyArrayMethods, PyReadonlyArray1, PyUntypedArrayMethods, ToPyArray};
+use numpy::ndarray::{Array2, ArrayView2};
+use numpy::{
+    IntoPyArray, PyArray1, PyArray2, PyArrayMethods, PyReadonlyArray1, PyUntypedArrayMethods, ToPyArray,
+};
 use pyo3::exceptions::{PyRuntimeError, PyTypeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::{PyBytes, PyDict};
@@ -23,12 +25,12 @@ use crate::memory::try_filled;
 use crate::metrics::INDICATORS;
 use crate::rl::batch::{Batch, BatchSnapshot, ResetSeeds, StepBuffers};
 use crate::rl::env::{self, ActionMode, EnvConfig, RewardWeights, INFO_DIM};
-use crate::rl::policy::{PolicySnapshot, ReferencePolicy};
+use crate::rl::policy::{PolicySnapshot, ReferencePolicy, DIAGNOSIS_DIM};
 use crate::snapshot::{self, config_differences, config_fingerprint};
 use serde::{Deserialize, Serialize};
 
 /// The flat info layout: `(key, start, stop)` column ranges of the info array.
-const INFO_LAYOUT: [(&str, usize, usize); 12] = [
+const INFO_LAYOUT: [(&str, usize, usize); 14] = [
     ("indicators", env::INFO_INDICATORS, env::INFO_INDICATORS + 6),
     ("fault_effectiveness", env::INFO_EFFECTIVENESS, env::INFO_EFFECTIVENESS + 2),
     ("state", env::INFO_STATE, env::INFO_STATE + 8),
@@ -41,6 +43,8 @@ const INFO_LAYOUT: [(&str, usize, usize); 12] = [
     ("fault_onset", env::INFO_FAULT_ONSET, env::INFO_FAULT_ONSET + 2),
     ("fault_active", env::INFO_FAULT_ACTIVE, env::INFO_FAULT_ACTIVE + 2),
     ("episode_rms", env::INFO_EPISODE_RMS, env::INFO_EPISODE_RMS + 6),
+    ("fault_bias_n", env::INFO_FAULT_BIAS, env::INFO_FAULT_BIAS + 2),
+    ("fault_stuck_force_n", env::INFO_FAULT_STUCK_FORCE, env::INFO_FAULT_STUCK_FORCE + 2),
 ];
 
 type ResetReturn<'py> = (Bound<'py, PyArray2<f32>>, Bound<'py, PyArray2<f64>>);
@@ -55,7 +59,7 @@ type StepReturn<'py> = (
 
 /// N cars of one environment stepped together in Rust. `reset` and `step` return numpy arrays:
 /// observations N×D (float32), rewards N (float64), terminated and truncated N (bool), and the
-/// info values N×35 (float64, columns per `info_layout`).
+/// info values N×39 (float64, columns per `info_layout`).
 #[pyclass(module = "halfcar_gym._core")]
 pub(crate) struct VecCore {
     batch: Batch,
@@ -688,6 +692,31 @@ impl VecCore {
         let view = ArrayView2::from_shape((n, batch.action_dim()), &self.reference_out)
             .map_err(|e| PyValueError::new_err(e.to_string()))?;
         Ok(view.to_pyarray(py))
+    }
+
+    /// The fault diagnosis behind the last actions of reference `id`, per car: a dict of
+    /// `alarm` (N×2 bool), `kind` (N×2 int64 codes of `FAULT_KIND_NAMES`), `effectiveness`
+    /// (N×2) and `bias_n` (N×2, the estimated force offset, N), front and rear; `None` for a
+    /// controller that does not diagnose faults (only `lqg_ftc` does).
+    fn reference_diagnosis<'py>(&self, py: Python<'py>, id: usize) -> PyResult<Option<Bound<'py, PyDict>>> {
+        self.alive()?;
+        let policy = self.references.get(id).and_then(Option::as_ref).ok_or_else(|| {
+            PyValueError::new_err(format!("reference id {id} is not attached (attach_reference returns ids)"))
+        })?;
+        let n = self.n();
+        let mut values = vec![0.0; n * DIAGNOSIS_DIM];
+        if !policy.diagnosis(&mut values).map_err(to_py)? {
+            return Ok(None);
+        }
+        let column = |k: usize| -> Array2<f64> {
+            Array2::from_shape_fn((n, 2), |(car, i)| values[car * DIAGNOSIS_DIM + 2 * k + i])
+        };
+        let out = PyDict::new(py);
+        out.set_item("alarm", column(0).mapv(|v| v != 0.0).into_pyarray(py))?;
+        out.set_item("kind", column(1).mapv(|v| v as i64).into_pyarray(py))?;
+        out.set_item("effectiveness", column(2).into_pyarray(py))?;
+        out.set_item("bias_n", column(3).into_pyarray(py))?;
+        Ok(Some(out))
     }
 
     /// Free the controllers of reference `id` (its id is not reused).

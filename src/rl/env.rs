@@ -77,7 +77,7 @@ use crate::control::{Controller, ControllerConfig, ControllerKind, ControllerSna
 use crate::error::{in_open_closed, non_negative, positive, Error, Result};
 use crate::metrics::indicators;
 use crate::model::car::{derive_seed, Car, CarSnapshot, LaneRun, RANDOMISATION_STREAM, ROAD_STREAM};
-use crate::model::fault::Fault;
+use crate::model::fault::{Fault, FaultKind};
 use crate::model::params::Params;
 use crate::model::plant::{self, LaneOutputs, LaneState, Lanes, STATE_DIM, WHEEL_FRONT, WHEEL_REAR};
 use crate::model::road::{RoadSnapshot, RoadSpec, RoadState};
@@ -108,7 +108,7 @@ pub const MAX_CONTROL_STEPS: usize = 1_000_000;
 pub const RESET_STREAM: u64 = 0x5245_5345_5400;
 
 /// Number of info values per car, laid out as the `INFO_*` offsets say.
-pub const INFO_DIM: usize = 35;
+pub const INFO_DIM: usize = 39;
 /// Info offset of the six indicators (SI units, order of [`crate::metrics::INDICATORS`]).
 pub const INFO_INDICATORS: usize = 0;
 /// Info offset of the actuator effectiveness `[front, rear]`.
@@ -134,6 +134,12 @@ pub const INFO_FAULT_ACTIVE: usize = 27;
 /// Info offset of the RMS of the six indicators since the reset (the episode summary on the
 /// last step; SI units, order of [`crate::metrics::INDICATORS`]).
 pub const INFO_EPISODE_RMS: usize = 29;
+/// Info offset of the fault labels' bias `[front, rear]`, N: a bias fault's extra force while it
+/// acts, else 0.
+pub const INFO_FAULT_BIAS: usize = 35;
+/// Info offset of the fault labels' stuck force `[front, rear]`, N: the force a stuck actuator
+/// froze at once it has, else 0.
+pub const INFO_FAULT_STUCK_FORCE: usize = 37;
 
 /// How actions are read.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
@@ -1582,11 +1588,17 @@ impl EnvCar {
         out[INFO_DIVERGED] = f64::from(u8::from(self.diverged));
         out[INFO_TRAVEL] = f64::from(u8::from(self.travel));
         let t = self.car.time();
+        let frozen = self.car.frozen_forces();
         for (i, a) in self.car.fault().actuators().iter().enumerate() {
+            let active = a.kind != FaultKind::None && t >= a.onset_s;
             out[INFO_FAULT_KIND + i] = f64::from(kind_code(&a.kind));
             out[INFO_FAULT_ONSET + i] = a.onset_s;
-            out[INFO_FAULT_ACTIVE + i] =
-                f64::from(u8::from(a.kind != crate::model::fault::FaultKind::None && t >= a.onset_s));
+            out[INFO_FAULT_ACTIVE + i] = f64::from(u8::from(active));
+            out[INFO_FAULT_BIAS + i] = match a.kind {
+                FaultKind::Bias { force_n } if active => force_n,
+                _ => 0.0,
+            };
+            out[INFO_FAULT_STUCK_FORCE + i] = frozen[i].unwrap_or(0.0);
         }
         out[INFO_EPISODE_RMS..INFO_EPISODE_RMS + 6].copy_from_slice(&self.car.metrics().episode_rms());
     }

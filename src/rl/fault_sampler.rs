@@ -17,6 +17,11 @@
 //!   - `drift`: rate uniform on `drift_rate_per_s` (`u2`), floor `1 − s (1 − drift_floor_min) u3`;
 //! - onset uniform on `onset_s` (`u5`).
 //!
+//! `actuators` says which may fail: `both` (the above), `front` or `rear` (the other's draw is
+//! made and discarded: healthy), or `one` (a 13th uniform `u` keeps the front's draw when
+//! `u < 0.5`, else the rear's; the other is healthy). With `failure_probability = 1` and
+//! severity 1, `front`, `rear` and `one` fail exactly one actuator.
+//!
 //! # Streams
 //! [`FaultSamplerConfig::draw`] takes the car's seed and episode index: the draw comes from a
 //! [`Pcg64`] seeded with `derive_seed(episode_seed(seed, episode), FAULT_STREAM)`, where
@@ -71,6 +76,39 @@ impl SampledKind {
     /// The name `parse` accepts.
     pub fn name(self) -> &'static str {
         KIND_NAMES[self as usize]
+    }
+}
+
+/// Which actuators a sampler may fail.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+pub enum SampledActuators {
+    /// Each independently.
+    #[default]
+    Both,
+    /// The front only.
+    Front,
+    /// The rear only.
+    Rear,
+    /// One of the two, drawn uniformly per episode.
+    One,
+}
+
+/// Names of [`SampledActuators`], in its order.
+pub const ACTUATOR_CHOICES: [&str; 4] = ["both", "front", "rear", "one"];
+
+impl SampledActuators {
+    /// Parse one of [`ACTUATOR_CHOICES`].
+    pub fn parse(name: &str) -> Result<Self> {
+        const ALL: [SampledActuators; 4] =
+            [SampledActuators::Both, SampledActuators::Front, SampledActuators::Rear, SampledActuators::One];
+        ACTUATOR_CHOICES.iter().position(|k| *k == name).map(|i| ALL[i]).ok_or_else(|| {
+            Error::invalid("actuators", name, format!("one of {}", ACTUATOR_CHOICES.join(", ")))
+        })
+    }
+
+    /// The name `parse` accepts.
+    pub fn name(self) -> &'static str {
+        ACTUATOR_CHOICES[self as usize]
     }
 }
 
@@ -130,6 +168,8 @@ pub struct FaultSamplerConfig {
     pub drift_floor_min: f64,
     /// Range of the onset time within the episode, s: `0 <= low <= high`.
     pub onset_s: (f64, f64),
+    /// Which actuators may fail.
+    pub actuators: SampledActuators,
 }
 
 impl Default for FaultSamplerConfig {
@@ -146,6 +186,7 @@ impl Default for FaultSamplerConfig {
             drift_rate_per_s: (0.02, 0.2),
             drift_floor_min: 0.2,
             onset_s: (0.0, 5.0),
+            actuators: SampledActuators::Both,
         }
     }
 }
@@ -229,7 +270,14 @@ impl FaultSamplerConfig {
     pub fn sample<R: Rng + ?Sized>(&self, rng: &mut R) -> Fault {
         let front = self.sample_actuator(rng);
         let rear = self.sample_actuator(rng);
-        Fault { front, rear }
+        let healthy = ActuatorFault::default();
+        match self.actuators {
+            SampledActuators::Both => Fault { front, rear },
+            SampledActuators::Front => Fault { front, rear: healthy },
+            SampledActuators::Rear => Fault { front: healthy, rear },
+            SampledActuators::One if rng.random::<f64>() < 0.5 => Fault { front, rear: healthy },
+            SampledActuators::One => Fault { front: healthy, rear },
+        }
     }
 
     /// The faults of episode `episode` of the car seeded `seed` (see the module docs).

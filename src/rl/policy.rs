@@ -40,6 +40,9 @@ pub(crate) struct Slot {
     action: [f32; MAX_ACTION_DIM],
 }
 
+/// Values per car of [`ReferencePolicy::diagnosis`].
+pub const DIAGNOSIS_DIM: usize = 8;
+
 /// What a snapshot stores of a [`ReferencePolicy`]: its configuration, and per car its
 /// controller's memory and slot.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -150,6 +153,24 @@ impl ReferencePolicy {
             slots.push(slot);
         }
         Ok(ReferencePolicy { config: s.config, mode: s.mode, controllers, slots })
+    }
+
+    /// Values per car of the diagnosis behind each controller's last command, into `out`
+    /// (N × [`DIAGNOSIS_DIM`]: alarm front, rear (0 or 1), kind codes front, rear, estimated
+    /// effectiveness front, rear, estimated force offsets front, rear in N); `false`, with
+    /// nothing written, for controllers that do not diagnose faults.
+    pub fn diagnosis(&self, out: &mut [f64]) -> Result<bool> {
+        crate::snapshot::check_len("diagnosis buffer", out.len(), DIAGNOSIS_DIM * self.controllers.len())?;
+        for (c, row) in self.controllers.iter().zip(out.chunks_exact_mut(DIAGNOSIS_DIM)) {
+            let Some(d) = c.diagnosis() else { return Ok(false) };
+            for i in 0..2 {
+                row[i] = f64::from(u8::from(d[i].alarm));
+                row[2 + i] = f64::from(d[i].kind);
+                row[4 + i] = d[i].effectiveness;
+                row[6 + i] = d[i].offset_n;
+            }
+        }
+        Ok(true)
     }
 
     /// The controllers and their slots, for the batch to hand out per car.

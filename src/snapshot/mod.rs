@@ -1,7 +1,7 @@
 //! Snapshots: the whole state of a batch of cars as bytes, so that a restored copy continues
 //! bit for bit like the original (pickle, `copy.deepcopy`, `get_state`/`set_state` in Python).
 //!
-//! # Format (version [`FORMAT_VERSION`] = 7)
+//! # Format (version [`FORMAT_VERSION`] = 8)
 //! ```text
 //! MAGIC (8 bytes) | FORMAT_VERSION (u32, little-endian) | postcard((written_by, kind)) | postcard(body) | CRC-32 (u32, little-endian)
 //! ```
@@ -27,7 +27,9 @@
 //! were the hand-written `Reader`/`Writer` format of earlier releases; version 5 was this layout
 //! before a residual base could schedule gain mode (its last action is four values now), and
 //! version 6 before the LQR designs' effort scale (`lqr_effort_scale`) and the sliding law's
-//! `f32` fractional memory; none is read.
+//! `f32` fractional memory, version 7 before the fault detector's tuning in every controller
+//! configuration (`lqg_ftc`) and a stuck actuator froze at the force of the onset's command
+//! (now at the force delivered just before the onset); none is read.
 mod config;
 
 pub use config::{config_differences, config_fingerprint};
@@ -40,7 +42,7 @@ use crate::error::{Error, Result};
 /// First bytes of every snapshot.
 pub const MAGIC: [u8; 8] = *b"HALFCAR\x01";
 /// Version of the snapshot format this release reads and writes.
-pub const FORMAT_VERSION: u32 = 7;
+pub const FORMAT_VERSION: u32 = 8;
 /// Bytes of the magic and the version.
 const PREFIX_BYTES: usize = MAGIC.len() + 4;
 /// Bytes of the checksum trailer.

@@ -136,6 +136,8 @@ def test_through_the_sb3_adapter():
         "fault_active",
         "fault_effectiveness",
         "episode_rms",
+        "fault_bias_n",
+        "fault_stuck_force_n",
     }
     assert infos[0]["fault_kind"].dtype == np.int64 and infos[0]["episode_rms"].shape == (6,)
 

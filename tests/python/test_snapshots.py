@@ -189,7 +189,7 @@ def test_a_snapshot_of_another_version_or_env_raises_value_error_and_changes_not
     # The format version is the u32 after the 8 magic bytes.
     old = bytearray(core_bytes)
     old[8:12] = (0).to_bytes(4, "little")
-    with pytest.raises(ValueError, match="snapshot version.*0.*format version 7"):
+    with pytest.raises(ValueError, match="snapshot version.*0.*format version 8"):
         env.unwrapped.set_state({**state, "core": bytes(old)})
     with pytest.raises(ValueError, match="env state version = 99"):
         env.unwrapped.set_state({**state, "version": 99})

@@ -35,6 +35,7 @@ FORCE_POLICIES: tuple[str, ...] = (
     "lqr_fault_aware",
     "lqr_independent_road",
     "lqg",
+    "lqg_ftc",
     "smc",
     "fosmc",
     "rbf_fosmc",

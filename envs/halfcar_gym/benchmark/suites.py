@@ -11,17 +11,18 @@ from .. import scenarios as _scenarios
 from .._core import FAULT_KIND_NAMES
 from ..scenarios import Scenario, Suite
 
-DEFAULT_SUITES: tuple[str, ...] = ("paper-healthy", "paper-fault", "random-faults")
+DEFAULT_SUITES: tuple[str, ...] = ("paper-healthy", "paper-fault", "random-faults", "single-front", "single-rear")
 #: Control periods, s; the first is the main one (printed, plotted).
 DEFAULT_PERIODS: tuple[float, ...] = (0.01, 0.002)
 QUICK_SEEDS: tuple[int, ...] = (0, 1, 2)
 QUICK_DURATION = 5.0
 
-_KIND_RE = re.compile(r"^random-\d+-([a-z_]+)$")
+_KIND_RE = re.compile(r"^(?:random|front|rear)-\d+-([a-z_]+)$")
 
 
 def fault_kind(sc: Scenario) -> str:
-    """The fault kind of a scenario: from its name ``random-NN-<kind>``, else its faults (``none``,
+    """The fault kind of a scenario: from its name ``random-NN-<kind>`` (``front-NN-<kind>``,
+    ``rear-NN-<kind>`` in the single-actuator suites), else its faults (``none``,
     one kind, or ``front+rear`` kinds)."""
     m = _KIND_RE.match(sc.name)
     if m:

@@ -107,7 +107,10 @@ class HalfCarEnv(Snapshots, SamplerControls, gym.Env[np.ndarray, np.ndarray]):
     dead, intermittent, drift), ``fault_onset`` (2, s; 0 when healthy), ``fault_active`` (2, bool:
     a fault whose onset has passed; whether an intermittent fault acts right now shows in
     ``fault_effectiveness``), ``episode_rms`` (6, the RMS of the six indicators since the reset in
-    ``halfcar_gym.INDICATORS`` order: on the last step of an episode, its summary).
+    ``halfcar_gym.INDICATORS`` order: on the last step of an episode, its summary); the fault
+    labels ``fault_bias_n`` (2, N: a bias fault's extra force while it acts, else 0) and
+    ``fault_stuck_force_n`` (2, N: the force a stuck actuator froze at, else 0), the ground truth
+    of the fault-diagnosis task (:mod:`halfcar_gym.fdi`).
 
     ## Arguments
 

@@ -48,7 +48,7 @@ type Entry = (RegisterSpec, Option<Arc<RegisterDesign>>);
 /// parameters (a batch without domain randomisation) solve the Riccati equation once and hold
 /// one copy of the gains. A design is a pure function of its spec, so sharing changes no value.
 /// The lock is not held while designing.
-fn shared_design(spec: &RegisterSpec) -> Option<Arc<RegisterDesign>> {
+pub fn shared_register_design(spec: &RegisterSpec) -> Option<Arc<RegisterDesign>> {
     static CACHE: OnceLock<Mutex<Vec<Entry>>> = OnceLock::new();
     let cache = CACHE.get_or_init(Default::default);
     let find = |entries: &[Entry]| entries.iter().find(|(s, _)| s == spec).map(|(_, d)| d.clone());
@@ -235,7 +235,7 @@ impl Lqr {
             }
             return;
         }
-        let design = shared_design(&spec);
+        let design = shared_register_design(&spec);
         self.cache.truncate(DESIGN_CACHE - 1);
         self.cache.insert(0, (spec, design));
     }
