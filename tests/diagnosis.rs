@@ -58,8 +58,8 @@ fn sensors_give_the_delivered_forces() {
     for k in 0..3000 {
         let rec = *c.step(command(k / 10).map(|v| 6.0 * v));
         let f = force_from_sensors(&c);
-        for i in 0..2 {
-            worst = worst.max((f[i] - rec.force[i]).abs());
+        for (got, delivered) in f.iter().zip(rec.force) {
+            worst = worst.max((got - delivered).abs());
         }
     }
     println!("largest reconstruction error: {worst:.3e} N");

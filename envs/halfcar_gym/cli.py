@@ -403,6 +403,48 @@ def benchmark_cmd(args: argparse.Namespace) -> int:
     return 0
 
 
+def fdi_cmd(args: argparse.Namespace) -> int:
+    from . import fdi
+    from .fdi import reference, report
+
+    t0 = time.perf_counter()
+    out = _check_out_dir(args.out)
+    kinds = _csv_list(args.kinds)
+    unknown = [k for k in kinds if k not in reference.TASK_KINDS]
+    if not kinds or unknown:
+        raise ValueError(
+            f"--kinds {args.kinds!r}: expected a comma list of {', '.join(reference.TASK_KINDS)}"
+        )
+    for flag, value in (("--cars", args.cars), ("--healthy-cars", args.healthy_cars)):
+        if value is not None and value < 1:
+            raise ValueError(f"{flag} {value}: expected an integer >= 1")
+    if not 0 <= args.seed < 2**63 - 10**6:
+        raise ValueError(f"--seed {args.seed}: expected an integer in [0, 2**63 - 10**6)")
+    detector = report.load_detector(args.detector)
+    base = reference.QUICK if args.quick else reference.TaskSetting()
+    setting = reference.TaskSetting(
+        fault_cars=args.cars if args.cars is not None else base.fault_cars,
+        fault_duration_s=base.fault_duration_s,
+        onset_s=base.onset_s,
+        healthy_cars=args.healthy_cars if args.healthy_cars is not None else base.healthy_cars,
+        healthy_duration_s=base.healthy_duration_s,
+        seed=args.seed,
+    )
+    say = None if args.no_progress else (lambda what: print(f"fdi: {what}", file=sys.stderr, flush=True))
+    episodes = reference.task_episodes(detector, setting, kinds, progress=say)
+    result = fdi.score(episodes)
+    caption = (
+        f"{args.detector} detector: {setting.fault_cars} cars per kind and actuator "
+        f"({setting.fault_duration_s:g} s, onset {setting.onset_s[0]:g}-{setting.onset_s[1]:g} s, class B "
+        f"60 km/h), {setting.healthy_cars} healthy cars × {setting.healthy_duration_s:g} s (classes B-D, "
+        f"40-120 km/h); seeds from {setting.seed}"
+    )
+    paths = report.write(result, out, caption)
+    print(report.markdown(result, caption))
+    print(f"wrote {', '.join(str(p) for p in paths)} in {time.perf_counter() - t0:.1f} s")
+    return 0
+
+
 #: ``--algo`` choices (halfcar_gym.training.ALGOS; repeated so that --help needs no import).
 TRAIN_ALGOS = ("ppo", "ppo_lstm", "sac", "td3", "tqc")
 
@@ -762,6 +804,35 @@ def main(argv: Sequence[str] | None = None) -> int:
     w.add_argument("--full-benchmark", action="store_true", help="the full benchmark afterwards, not --quick")
     w.add_argument("--no-benchmark", action="store_true", help="skip the benchmark of the trained agents")
     add_executor_args(w, executor=False)
+    f = sub.add_parser(
+        "fdi",
+        help="score a fault detector on the fault-diagnosis task (fdi.json, fdi.md, fdi_delay.png)",
+        formatter_class=_HelpFormatter,
+        description="Drives the task's cars with the detector and scores its per-step diagnosis against the "
+        "env's fault labels: every fault kind on the front only and on the rear only (sizes and onsets as "
+        "FaultSampler draws them, class B at 60 km/h) and healthy cars on classes B-D at 40-120 km/h. "
+        "Metrics: detection delay (median, 95th percentile; an alarm counts once held 3 control periods), "
+        "missed detections by a per-kind deadline, false alarms per healthy car-hour, isolation accuracy "
+        "(kind × actuator confusion matrix), effectiveness and force-offset RMSE after 0.5 s.",
+    )
+    f.add_argument("--out", default="fdi-results", metavar="DIR", help="folder to write into")
+    f.add_argument("--quick", action="store_true", help="4 cars per kind and actuator, 8 healthy cars × 10 s")
+    f.add_argument(
+        "--detector",
+        default="reference",
+        metavar="SPEC",
+        help="'reference' (lqg_ftc's detector) or module:function, a factory env -> policy with predict() "
+        "and diagnosis() (see halfcar_gym.fdi.reference)",
+    )
+    f.add_argument(
+        "--kinds",
+        default="gain,bias,stuck,dead,intermittent,drift",
+        help="fault kinds of the task (comma list)",
+    )
+    f.add_argument("--cars", type=int, default=None, help="cars per kind and actuator (default 16, quick 4)")
+    f.add_argument("--healthy-cars", type=int, default=None, help="healthy cars (default 60, quick 8)")
+    f.add_argument("--seed", type=int, default=770_000, help="first car seed (cars take consecutive seeds)")
+    f.add_argument("--no-progress", action="store_true", help="no progress lines on stderr")
     h = sub.add_parser(
         "hyperparams",
         help="where the shipped RL Zoo hyper-parameter files are (for python -m rl_zoo3.train -conf)",
@@ -794,6 +865,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         "benchmark": lambda: benchmark_cmd(args),
         "train": lambda: train_cmd(args, argv),
         "hyperparams": lambda: hyperparams_cmd(args),
+        "fdi": lambda: fdi_cmd(args),
     }
     try:
         return commands[args.cmd]()

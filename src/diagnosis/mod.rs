@@ -15,7 +15,7 @@
 //!    `(f − h) / σ` (`σ` = [`DiagnosisParams::force_noise_n`]): alarm when either sum passes
 //!    [`DiagnosisParams::cusum_threshold`]; an alarm latches for the episode (the modelled faults
 //!    do not heal) and re-opens the filter's covariance so that it re-learns at once;
-//! 5. **classifies** an alarmed actuator from its estimates: dead (`δ ≈ 0`, `b ≈ 0`), stuck
+//! 5. **classifies** an alarmed actuator from its estimates: dead (`δ ≈ 0`, `|b| < σ`), stuck
 //!    (`δ ≈ 0`, `b` the frozen force), bias (`δ ≈ 1`, `b ≠ 0`), intermittent (`δ` recovering
 //!    by more than [`RECOVERY`] after the alarm), drift (`δ` still falling after the estimate
 //!    settled), else loss of effectiveness (`gain`).
@@ -97,9 +97,6 @@ const ALARM_PRIOR: [f64; 2] = [0.5, 1000.0];
 const NO_RESPONSE: f64 = 0.15;
 /// `δ` above which an actuator counts as fully responsive.
 const FULL_RESPONSE: f64 = 0.85;
-/// Offset (N) above which a non-responsive actuator is stuck rather than dead, and a responsive
-/// one biased.
-const OFFSET_SIGNIFICANT_N: f64 = 20.0;
 /// How long after the alarm the estimates count as settled, s: the reference `δ` of the drift
 /// test is taken then.
 const SETTLE_S: f64 = 0.3;
@@ -222,7 +219,9 @@ impl Channel {
         }
     }
 
-    fn diagnosis(&self) -> ActuatorDiagnosis {
+    /// The diagnosis now; an offset above `significant_n` (N) makes a non-responsive actuator
+    /// stuck rather than dead, and a responsive one biased.
+    fn diagnosis(&self, significant_n: f64) -> ActuatorDiagnosis {
         let [delta, offset] = self.theta;
         let Some(_) = self.alarm_s else {
             return ActuatorDiagnosis {
@@ -235,14 +234,14 @@ impl Channel {
         let kind = if self.recovering {
             kind::INTERMITTENT
         } else if delta < NO_RESPONSE {
-            if offset.abs() < OFFSET_SIGNIFICANT_N {
+            if offset.abs() < significant_n {
                 kind::DEAD
             } else {
                 kind::STUCK
             }
         } else if self.drifting {
             kind::DRIFT
-        } else if delta > FULL_RESPONSE && offset.abs() >= OFFSET_SIGNIFICANT_N {
+        } else if delta > FULL_RESPONSE && offset.abs() >= significant_n {
             kind::BIAS
         } else {
             kind::GAIN
@@ -324,7 +323,9 @@ impl FaultDetector {
 
     /// The diagnosis of `[front, rear]` now.
     pub fn diagnosis(&self) -> [ActuatorDiagnosis; 2] {
-        [self.channels[0].diagnosis(), self.channels[1].diagnosis()]
+        // A force offset below the reconstruction's assumed noise cannot be told from none.
+        let significant = self.params.force_noise_n;
+        [self.channels[0].diagnosis(significant), self.channels[1].diagnosis(significant)]
     }
 
     /// The memory, for a snapshot.

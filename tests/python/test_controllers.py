@@ -91,6 +91,7 @@ def test_defaults_and_names():
         "lqg",
         "fosmc_lqr_damper",
         "fosmc_lqr_fault_aware_damper",
+        "lqg_ftc",
     ]
     d = hg.controller_defaults("fosmc")
     assert 0 < d["alpha"] < 1 and d["split"] == "decoupled"
@@ -107,6 +108,8 @@ def test_defaults_and_names():
         ("fosmc", {"split": "sideways"}, "split"),
         ("fosmc", {"gain": 1.0}, "gain"),
         ("rbf_fosmc", {"k_max": -1.0}, "k_max"),
+        ("lqg_ftc", {"fdi_force_noise_n": 0.0}, "fdi_force_noise_n"),
+        ("lqg_ftc", {"fdi_cusum_threshold": -1.0}, "fdi_cusum_threshold"),
         ("rbf_fosmc", {"rbf_momentum": 1.0}, "rbf_momentum"),
         ("rbf_fosmc_ftc", {"ftc_min_effectiveness": 0.0}, "ftc_min_effectiveness"),
         ("fosmc", {"damper_cancel": 2.0}, "damper_cancel"),

@@ -118,6 +118,7 @@ def linear_costs():
     for name in (
         "lqr",
         "lqg",
+        "lqg_ftc",
         "passive",
         "smc",
         "fosmc",

@@ -11,7 +11,13 @@ from .. import scenarios as _scenarios
 from .._core import FAULT_KIND_NAMES
 from ..scenarios import Scenario, Suite
 
-DEFAULT_SUITES: tuple[str, ...] = ("paper-healthy", "paper-fault", "random-faults", "single-front", "single-rear")
+DEFAULT_SUITES: tuple[str, ...] = (
+    "paper-healthy",
+    "paper-fault",
+    "random-faults",
+    "single-front",
+    "single-rear",
+)
 #: Control periods, s; the first is the main one (printed, plotted).
 DEFAULT_PERIODS: tuple[float, ...] = (0.01, 0.002)
 QUICK_SEEDS: tuple[int, ...] = (0, 1, 2)

@@ -114,7 +114,9 @@ def _run(detector: Detector, cars: int, seed: int, duration_s: float, **env_kwar
             obs, _, terminated, truncated, info = env.step(actions)
             infos.append({k: np.asarray(info[k]).copy() for k in TRUTH_KEYS})
             if np.any(terminated):
-                raise RuntimeError("a car of the fault-diagnosis task ended early (travel limit or divergence)")
+                raise RuntimeError(
+                    "a car of the fault-diagnosis task ended early (travel limit or divergence)"
+                )
         for car in range(cars):
             truth = {k: np.stack([i[k][car] for i in infos]) for k in TRUTH_KEYS}
             truth["fault_kind"] = truth["fault_kind"][0]
