@@ -2,7 +2,7 @@
 (each kind, front and rear), both stuck, random faults and healthy cars, on the same held-out
 cars (benchmark env, force mode, 10 ms, 5 s runs, fault from t = 1 s, seeds 880000+).
 
-    .venv/bin/python scripts/fault_tolerance_table.py [--cars 16]
+    .venv/bin/python scripts/fault_tolerance_table.py [--cars 16] [--agents a,b,...|DIR,...]
 
 Prints a Markdown table (mean of the paired ratios cost / passive) and, for ``lqg_ftc`` against
 ``lqr_fault_aware`` (told the faults) and ``rbf_fosmc_ftc``, the paired difference with its 95 % CI
@@ -43,12 +43,20 @@ def cases() -> dict[str, object]:
     return out
 
 
-def run(name: str, fault: object, cars: int) -> np.ndarray:
-    kw = {} if fault is None else {"faults": fault}
-    env = gym.make_vec(BENCHMARK_ENV_ID, num_envs=cars, vectorization_mode="vector_entry_point",
-                       action_mode="force", max_episode_steps=500, **kw)  # fmt: skip
+def _agent(spec: str):
+    from halfcar_gym import agents
+
+    return agents.load(spec)
+
+
+def run(name: str, fault: object, cars: int, agent=None) -> np.ndarray:
+    kw = {} if agent is None else {k: v for k, v in agent.env_kwargs.items() if k != "faults"}
+    kw.update({"action_mode": "force", "max_episode_steps": 500})
+    if fault is not None:
+        kw["faults"] = fault
+    env = gym.make_vec(BENCHMARK_ENV_ID, num_envs=cars, vectorization_mode="vector_entry_point", **kw)
     obs, _ = env.reset(seed=SEED)
-    policy = hg.ReferencePolicy(env, name)
+    policy = agent if agent is not None else hg.ReferencePolicy(env, name)
     cost = np.zeros(cars)
     for _ in range(500):
         actions, _ = policy.predict(obs)
@@ -61,18 +69,25 @@ def run(name: str, fault: object, cars: int) -> np.ndarray:
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--cars", type=int, default=16)
+    ap.add_argument("--agents", default="", help="shipped agents or run folders (force mode) to add")
     args = ap.parse_args()
-    print("| fault | " + " | ".join(POLICIES) + " | lqg_ftc − told (95 % CI) | lqg_ftc − rbf_fosmc_ftc |")
-    print("|---|" + "---:|" * (len(POLICIES) + 2))
+    agents = {a: _agent(a) for a in args.agents.split(",") if a}
+    names = [*POLICIES, *agents]
+    compared = [("lqg_ftc", "lqr_fault_aware"), ("lqg_ftc", "rbf_fosmc_ftc")]
+    compared += [(a, "lqg_ftc") for a in agents] + [(a, "rbf_fosmc_ftc") for a in agents]
+    head = [f"{a} − {b} (95 % CI)" for a, b in compared]
+    print("| fault | " + " | ".join(names + head) + " |")
+    print("|---|" + "---:|" * (len(names) + len(head)))
     for label, fault in cases().items():
         cars = 3 * args.cars if label.startswith("random") else args.cars
         base = run("passive", fault, cars)
         ratio = {n: run(n, fault, cars) / base for n in POLICIES}
-        cells = [f"{ratio[n].mean():.3f}" for n in POLICIES]
-        for other in ("lqr_fault_aware", "rbf_fosmc_ftc"):
-            m, h, _ = ci95(ratio["lqg_ftc"] - ratio[other])
+        ratio.update({a: run(a, fault, cars, agent) / base for a, agent in agents.items()})
+        cells = [f"{ratio[n].mean():.3f}" for n in names]
+        for a, b in compared:
+            m, h, _ = ci95(ratio[a] - ratio[b])
             cells.append(f"{m:+.3f} ± {h:.3f}")
-        print(f"| {label} | " + " | ".join(cells) + " |")
+        print(f"| {label} | " + " | ".join(cells) + " |", flush=True)
 
 
 if __name__ == "__main__":

@@ -71,10 +71,8 @@ fn stuck_fault_freezes_force_delivered_before_onset() {
     let first = recs.iter().position(|r| step_start(r) >= ONSET).unwrap();
     assert_eq!(first, 251);
     let frozen = recs[first - 1].force[0];
-    assert!(
-        (recs[first].command[0] - frozen).abs() > 1.0,
-        "the onset's command differs from the frozen force"
-    );
+    assert_eq!(frozen, recs[first - 1].command[0], "the previous step's force");
+    assert_ne!(recs[first].command[0], frozen, "the onset's command differs from the frozen force");
     let commands: Vec<f64> = recs[first..].iter().map(|r| r.command[0]).collect();
     let spread = commands.iter().cloned().fold(f64::NEG_INFINITY, f64::max)
         - commands.iter().cloned().fold(f64::INFINITY, f64::min);

@@ -76,7 +76,8 @@ class ReferencePolicy:
             law has ``alpha = 0``), ``fosmc``, ``rbf_fosmc`` or, with
             ``gain_schedule="gains_damper"``, ``fosmc_lqr_damper`` (the damper weights track
             ``lqr``'s force; privileged) or ``fosmc_lqr_fault_aware_damper`` (they track
-            ``lqr_fault_aware``'s; also told the faults) in gain mode.
+            ``lqr_fault_aware``'s; also told the faults) or ``fosmc_lqg_ftc_damper`` (they track
+            ``lqg_ftc``'s; sensors only) in gain mode.
         params: overrides of ``halfcar_gym.controller_defaults(name)``. In gain mode the sliding
             law is the env's (``gain_law_params``), so only ``gain_*``, ``rbf_*``, ``k_min``,
             ``k_max``, ``ftc_*`` and ``lqr_*`` keys are accepted.

@@ -108,15 +108,15 @@ pub enum ControllerSnapshot<'a> {
     Lqr(Option<RoadSnapshot<'a>>),
     /// `lqg`: the Kalman filter's estimate and the last command.
     Lqg(LqgSnapshot),
-    /// `fosmc_lqr_damper`: the sliding law's memory, the last damper weights and the optimum's
-    /// look-ahead road.
-    DamperTracksLqr {
+    /// `fosmc_lqr_damper`, `fosmc_lqr_fault_aware_damper`, `fosmc_lqg_ftc_damper`: the sliding
+    /// law's memory, the last damper weights and the tracked controller's memory.
+    DamperTracks {
         /// The sliding law's memory.
         law: LawSnapshot<'a>,
         /// Damper weights of the last command.
         weights: [f64; 2],
-        /// The `lqr` it tracks.
-        lqr: Option<RoadSnapshot<'a>>,
+        /// The controller whose force the weights track.
+        target: Box<ControllerSnapshot<'a>>,
     },
     /// `lqg_ftc`: the filter's, the detector's and the design's memory.
     LqgFtc(Box<LqgFtcSnapshot>),
@@ -131,7 +131,7 @@ impl ControllerSnapshot<'_> {
             ControllerSnapshot::Rbf { .. } => "rbf_fosmc/rbf_fosmc_ftc",
             ControllerSnapshot::Lqr(_) => "lqr",
             ControllerSnapshot::Lqg(_) => "lqg",
-            ControllerSnapshot::DamperTracksLqr { .. } => "fosmc_lqr_damper",
+            ControllerSnapshot::DamperTracks { .. } => "a damper tracker",
             ControllerSnapshot::LqgFtc(_) => "lqg_ftc",
         };
         crate::snapshot::corrupt(format!("the state of {kind} for a controller of another kind"))
@@ -171,10 +171,12 @@ pub enum ControllerKind {
     /// `Lqg` with the reference fault detector and reconfiguration for the faults it finds (not
     /// privileged: the sensors and its commands).
     LqgFtc,
+    /// FOSMC whose damper weights track `lqg_ftc`'s force (not privileged).
+    FosmcLqgFtcDamper,
 }
 
 /// Names, in the order of [`ControllerKind`].
-pub const CONTROLLER_NAMES: [&str; 13] = [
+pub const CONTROLLER_NAMES: [&str; 14] = [
     "passive",
     "smc",
     "fosmc",
@@ -188,10 +190,11 @@ pub const CONTROLLER_NAMES: [&str; 13] = [
     "fosmc_lqr_damper",
     "fosmc_lqr_fault_aware_damper",
     "lqg_ftc",
+    "fosmc_lqg_ftc_damper",
 ];
 
 /// Every kind, in the order of [`CONTROLLER_NAMES`].
-pub const CONTROLLER_KINDS: [ControllerKind; 13] = [
+pub const CONTROLLER_KINDS: [ControllerKind; 14] = [
     ControllerKind::Passive,
     ControllerKind::Smc,
     ControllerKind::Fosmc,
@@ -205,6 +208,7 @@ pub const CONTROLLER_KINDS: [ControllerKind; 13] = [
     ControllerKind::FosmcLqrDamper,
     ControllerKind::FosmcLqrFaultAwareDamper,
     ControllerKind::LqgFtc,
+    ControllerKind::FosmcLqgFtcDamper,
 ];
 
 /// Preview of `lqr_preview` by default, s.
@@ -249,7 +253,12 @@ impl ControllerKind {
 
     /// Whether this is a damper-weight scheduler that tracks an LQR's force.
     pub fn tracks_lqr(self) -> bool {
-        matches!(self, ControllerKind::FosmcLqrDamper | ControllerKind::FosmcLqrFaultAwareDamper)
+        matches!(
+            self,
+            ControllerKind::FosmcLqrDamper
+                | ControllerKind::FosmcLqrFaultAwareDamper
+                | ControllerKind::FosmcLqgFtcDamper
+        )
     }
 
     /// Whether the surface is fractional by default.
@@ -259,7 +268,8 @@ impl ControllerKind {
             | ControllerKind::RbfFosmc
             | ControllerKind::RbfFosmcFtc
             | ControllerKind::FosmcLqrDamper
-            | ControllerKind::FosmcLqrFaultAwareDamper => 0.3,
+            | ControllerKind::FosmcLqrFaultAwareDamper
+            | ControllerKind::FosmcLqgFtcDamper => 0.3,
             _ => 0.0,
         }
     }
@@ -336,17 +346,17 @@ impl ControllerConfig {
             ControllerKind::Lqg => Box::new(super::lqg::Lqg::new(self.lqr, dt)?),
             ControllerKind::LqgFtc => Box::new(LqgFtc::new(self.lqr, self.fdi, dt)?),
             ControllerKind::Smc | ControllerKind::Fosmc => Box::new(FixedGain { law: law()? }),
-            ControllerKind::FosmcLqrDamper | ControllerKind::FosmcLqrFaultAwareDamper => {
-                let knows = if self.kind == ControllerKind::FosmcLqrDamper {
-                    LqrKnows::Delay
-                } else {
-                    LqrKnows::Faults
+            ControllerKind::FosmcLqrDamper
+            | ControllerKind::FosmcLqrFaultAwareDamper
+            | ControllerKind::FosmcLqgFtcDamper => {
+                let target: Box<dyn Controller> = match self.kind {
+                    ControllerKind::FosmcLqrDamper => Box::new(Lqr::new(LqrKnows::Delay, self.lqr, dt)?),
+                    ControllerKind::FosmcLqrFaultAwareDamper => {
+                        Box::new(Lqr::new(LqrKnows::Faults, self.lqr, dt)?)
+                    }
+                    _ => Box::new(LqgFtc::new(self.lqr, self.fdi, dt)?.filtering_applied_commands()),
                 };
-                Box::new(DamperTracksLqr {
-                    law: law()?,
-                    lqr: Lqr::new(knows, self.lqr, dt)?,
-                    weights: [self.sliding.damper_cancel; 2],
-                })
+                Box::new(DamperTracks { law: law()?, target, weights: [self.sliding.damper_cancel; 2] })
             }
             ControllerKind::RbfFosmc | ControllerKind::RbfFosmcFtc => Box::new(RbfScheduled {
                 law: law()?,
@@ -517,28 +527,28 @@ impl Controller for RbfScheduled {
 }
 
 /// FOSMC with the configured switching gains whose damper weight per corner is chosen every
-/// period so that the law's force comes as close as it can to the optimum `lqr`'s: the force is
-/// affine in the weight, `F(c) = F(0) − c · D` (D the passive damper's force), so the best `c`
-/// is `(F(0) − u_lqr) / D` clipped to `[0, 1]`, as a clipped-optimal semi-active damper tracks
-/// an active optimum. The weights do not enter the law's memory, so a gain-mode env driven by
+/// period so that the law's force comes as close as it can to a target controller's (`lqr`,
+/// `lqr_fault_aware` or `lqg_ftc`): the force is affine in the weight, `F(c) = F(0) − c · D` (D
+/// the passive damper's force), so the best `c` is `(F(0) − u_target) / D` clipped to `[0, 1]`,
+/// as a clipped-optimal semi-active damper tracks an active optimum. The weights do not enter the law's memory, so a gain-mode env driven by
 /// these weights and gains applies exactly these forces.
-struct DamperTracksLqr {
+struct DamperTracks {
     law: SlidingModeLaw,
-    lqr: Lqr,
+    target: Box<dyn Controller>,
     weights: [f64; 2],
 }
 
-impl Controller for DamperTracksLqr {
+impl Controller for DamperTracks {
     fn reset(&mut self) {
         self.law.reset();
-        self.lqr.reset();
+        self.target.reset();
         self.weights = [self.law.params().damper_cancel; 2];
     }
 
     fn command(&mut self, car: &Car) -> [f64; 2] {
         let gains = self.law.params().gain;
         let (free, damper) = self.law.demand_undamped(car, gains);
-        let target = self.lqr.command(car);
+        let target = self.target.command(car);
         for i in 0..2 {
             let c = (free[i] - target[i]) / damper[i];
             // No damper force (at rest): the weight cannot move the force; keep the last one.
@@ -565,20 +575,24 @@ impl Controller for DamperTracksLqr {
         Some(self.weights)
     }
 
+    fn diagnosis(&self) -> Option<[ActuatorDiagnosis; 2]> {
+        self.target.diagnosis()
+    }
+
     fn snapshot(&self) -> ControllerSnapshot<'_> {
-        let lqr = match self.lqr.snapshot() {
-            ControllerSnapshot::Lqr(ahead) => ahead,
-            _ => None,
-        };
-        ControllerSnapshot::DamperTracksLqr { law: self.law.snapshot(), weights: self.weights, lqr }
+        ControllerSnapshot::DamperTracks {
+            law: self.law.snapshot(),
+            weights: self.weights,
+            target: Box::new(self.target.snapshot()),
+        }
     }
 
     fn restore(&mut self, s: ControllerSnapshot<'_>) -> Result<()> {
-        let ControllerSnapshot::DamperTracksLqr { law, weights, lqr } = s else { return Err(s.mismatch()) };
+        let ControllerSnapshot::DamperTracks { law, weights, target } = s else { return Err(s.mismatch()) };
         if !weights.iter().all(|w| (0.0..=1.0).contains(w)) {
             return Err(crate::snapshot::corrupt("damper weights outside [0, 1]"));
         }
-        self.lqr.restore(ControllerSnapshot::Lqr(lqr))?;
+        self.target.restore(*target)?;
         self.weights = weights;
         self.law.restore(law)
     }

@@ -372,6 +372,13 @@ impl Lqg {
         (&self.x, move |i| self.ring[(self.head + i) % len])
     }
 
+    /// Take `u` (N, clamped to the force limit) as the last command: the force the filter's
+    /// model drives with over the coming period when another law applies the commands.
+    pub(crate) fn set_last(&mut self, car: &Car, u: [f64; 2]) {
+        let limit = car.params().force_limit;
+        self.last = u.map(|v| if v.is_finite() { v.clamp(-limit, limit) } else { 0.0 });
+    }
+
     /// `u` (N) with non-finite values as 0, remembered clamped to the force limit as the last
     /// command; returns `u`.
     pub(crate) fn hold(&mut self, car: &Car, u: [f64; 2]) -> [f64; 2] {

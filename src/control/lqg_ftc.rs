@@ -43,6 +43,9 @@ pub struct LqgFtc {
     designed: [f64; 2],
     /// The register design in use and its spec.
     design: Option<(RegisterSpec, Option<Arc<RegisterDesign>>)>,
+    /// Whether the filter takes the commands the car was given (another law applies them, e.g.
+    /// a damper tracker) rather than this controller's own.
+    applied: bool,
 }
 
 impl LqgFtc {
@@ -56,7 +59,15 @@ impl LqgFtc {
             period,
             designed: [1.0; 2],
             design: None,
+            applied: false,
         })
+    }
+
+    /// The same controller with its filter driven by the commands the car was given (for a law
+    /// that tracks this controller's force and applies its own).
+    pub fn filtering_applied_commands(mut self) -> Self {
+        self.applied = true;
+        self
     }
 
     /// The effectiveness to design for: the estimate on the grid, kept while the estimate stays
@@ -109,6 +120,9 @@ impl Controller for LqgFtc {
 
     fn command(&mut self, car: &Car) -> [f64; 2] {
         let steps = ((self.period / car.dt()).round() as usize).max(1);
+        if self.applied {
+            self.lqg.set_last(car, car.last().command);
+        }
         let (mean, end) = self.detector.update(car, steps);
         let diagnosis = self.detector.diagnosis();
         if !diagnosis.iter().any(|d| d.alarm) {

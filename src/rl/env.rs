@@ -487,7 +487,7 @@ impl EnvConfig {
     }
 
     /// Whether `config` can schedule this gain-mode env's law: `smc`, `fosmc`, `rbf_fosmc`, or a
-    /// damper tracker (`fosmc_lqr_damper`, `fosmc_lqr_fault_aware_damper`) with
+    /// damper tracker (`fosmc_lqr_damper`, `fosmc_lqr_fault_aware_damper`, `fosmc_lqg_ftc_damper`) with
     /// [`GainSchedule::GainsDamper`], on the env's sliding law (the
     /// switching gains aside). `field` names the setting in the error.
     pub fn check_gain_scheduler(&self, field: &str, config: &ControllerConfig) -> Result<()> {
@@ -498,7 +498,8 @@ impl EnvConfig {
             return Err(Error::invalid(
                 field,
                 name,
-                "smc, fosmc, rbf_fosmc, fosmc_lqr_damper or fosmc_lqr_fault_aware_damper in gain mode \
+                "smc, fosmc, rbf_fosmc, fosmc_lqr_damper, fosmc_lqr_fault_aware_damper or \
+                 fosmc_lqg_ftc_damper in gain mode \
                  (the action is a pair of switching gains; use action_mode=\"force\" for passive, \
                  rbf_fosmc_ftc and lqr)",
             ));

@@ -92,6 +92,7 @@ def test_defaults_and_names():
         "fosmc_lqr_damper",
         "fosmc_lqr_fault_aware_damper",
         "lqg_ftc",
+        "fosmc_lqg_ftc_damper",
     ]
     d = hg.controller_defaults("fosmc")
     assert 0 < d["alpha"] < 1 and d["split"] == "decoupled"

@@ -1,5 +1,6 @@
-"""``fosmc_lqr_damper`` / ``fosmc_lqr_fault_aware_damper``: gain mode's damper weights scheduled to
-track the optimum ``lqr`` (or ``lqr_fault_aware``).
+"""``fosmc_lqr_damper`` / ``fosmc_lqr_fault_aware_damper`` / ``fosmc_lqg_ftc_damper``: gain mode's
+damper weights scheduled to track the optimum ``lqr`` (or ``lqr_fault_aware``, or the sensors'
+fault-tolerant ``lqg_ftc``).
 
 A gain-mode env (``gain_schedule="gains_damper"``) driven by the tracker's gains and weights
 applies the forces the tracker commands in force mode; the weights use both edges of their band;
@@ -31,7 +32,7 @@ def _drive(env, policy, steps, seed):
     return np.array(actions), np.array(states), np.array(costs).sum(axis=0)
 
 
-TRACKERS = ["fosmc_lqr_damper", "fosmc_lqr_fault_aware_damper"]
+TRACKERS = ["fosmc_lqr_damper", "fosmc_lqr_fault_aware_damper", "fosmc_lqg_ftc_damper"]
 
 
 @pytest.mark.parametrize("name", TRACKERS)

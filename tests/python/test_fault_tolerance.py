@@ -171,3 +171,19 @@ def test_fdi_command_refuses_bad_input_in_one_line_and_writes_nothing(tmp_path, 
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and field in err[0], err
     assert not any(out.iterdir()) if out.exists() else True
+
+
+def test_the_sensors_damper_tracker_reports_lqg_ftcs_diagnosis():
+    """fosmc_lqg_ftc_damper's weights track lqg_ftc (whose filter takes the commands applied): on
+    a dead front it raises the alarm and diagnoses the kind, in gain mode."""
+    env = gym.make_vec(ENV_ID, num_envs=2, vectorization_mode="vector_entry_point", action_mode="gain",
+                       gain_schedule="gains_damper", faults=hg.Fault.dead(True, False, onset=0.5),
+                       max_episode_steps=150)  # fmt: skip
+    obs, _ = env.reset(seed=8)
+    policy = hg.ReferencePolicy(env, "fosmc_lqg_ftc_damper")
+    for _ in range(150):
+        actions, _ = policy.predict(obs)
+        obs, *_ = env.step(actions)
+    d = policy.diagnosis()
+    assert d["alarm"][:, 0].all() and not d["alarm"][:, 1].any()
+    assert (d["kind"][:, 0] == hg.FAULT_KIND_NAMES.index("dead")).all()

@@ -127,6 +127,7 @@ def linear_costs():
         "lqr_independent_road",
         "fosmc_lqr_damper",
         "fosmc_lqr_fault_aware_damper",
+        "fosmc_lqg_ftc_damper",
     ):
         costs[name] = run_cost(reference(name), cars=12, seed=7100, params=LINEAR)
     costs["lqr (cautious)"] = run_cost(reference("lqr", CAUTIOUS), cars=12, seed=7100, params=LINEAR)

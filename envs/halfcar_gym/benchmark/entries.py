@@ -47,6 +47,7 @@ FORCE_POLICIES: tuple[str, ...] = (
 GAIN_CONTROLLERS: dict[str, str] = {
     "fosmc_lqr_damper": "gains_damper",
     "fosmc_lqr_fault_aware_damper": "gains_damper",
+    "fosmc_lqg_ftc_damper": "gains_damper",
 }
 GAIN_POLICIES: tuple[str, ...] = ("rbf_gain", *GAIN_CONTROLLERS, "const_gain", "const_gain_damper")
 #: The gain schedule of each constant-action baseline.
