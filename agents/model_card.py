@@ -78,6 +78,11 @@ def _observes(meta: Mapping[str, Any]) -> list[str]:
         out.append("each actuator's effectiveness (`observe_fault`: privileged fault state)")
     if kw.get("observe_force"):
         out.append("the delivered actuator forces (`observe_force`: a load cell)")
+    if kw.get("observe_diagnosis"):
+        out.append(
+            "the reference fault detector's alarm and estimates (`observe_diagnosis`: from the sensors, "
+            "not privileged)"
+        )
     if kw.get("preview"):
         out.append(f"{kw['preview']} road preview points (`preview`)")
     if kw.get("road_history"):

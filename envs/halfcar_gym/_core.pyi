@@ -301,6 +301,7 @@ class VecCore:
         observe_fault: bool = False,
         observe_state: bool = False,
         observe_force: bool = False,
+        observe_diagnosis: bool = False,
         terminate_on_travel: bool = True,
         k_max: tuple[float, float] | None = None,
         gain_schedule: Literal["gains", "gains_damper"] = "gains",

@@ -533,6 +533,8 @@ def _train_env_kwargs(args: argparse.Namespace) -> dict[str, Any]:
     kw: dict[str, Any] = {}
     if args.residual_on is not None:
         kw["residual_on"] = args.residual_on
+    if args.observe_diagnosis:
+        kw["observe_diagnosis"] = True
     for flag in ("action_scale", "road_history", "history", "gain_schedule"):
         if getattr(args, flag) is not None:
             kw[flag] = getattr(args, flag)
@@ -775,6 +777,12 @@ def main(argv: Sequence[str] | None = None) -> int:
     )
     t.add_argument(
         "--history", type=int, default=None, help="observe the H previous observations too (default 0)"
+    )
+    t.add_argument(
+        "--observe-diagnosis",
+        action="store_true",
+        help="observe the reference fault detector's alarm, effectiveness and force-offset estimates "
+        "(from the sensors: not privileged)",
     )
     t.add_argument(
         "--params",

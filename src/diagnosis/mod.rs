@@ -13,11 +13,8 @@
 //!    measurement row `[h, 1]` is time-varying and the filter is linear);
 //! 4. **detects** with a two-sided CUSUM on the whitened residual of the healthy hypothesis,
 //!    `(f − h) / σ` (`σ` = [`DiagnosisParams::force_noise_n`]): alarm when either sum passes
-//!    [`DiagnosisParams::cusum_threshold`]; an alarm latches for the episode and re-opens the
-//!    filter's covariance so that it re-learns at once. After the alarm the same test runs on
-//!    the estimate's own innovation `(f − δ̂ h − b̂) / σ`, and each crossing re-opens the
-//!    covariance again: the estimate follows a fault that changes (an intermittent one switching
-//!    on and off) within a few periods;
+//!    [`DiagnosisParams::cusum_threshold`]; an alarm latches for the episode (the modelled faults
+//!    do not heal) and re-opens the filter's covariance so that it re-learns at once;
 //! 5. **classifies** an alarmed actuator from its estimates: dead (`δ ≈ 0`, `|b| < σ`), stuck
 //!    (`δ ≈ 0`, `b` the frozen force), bias (`δ ≈ 1`, `b ≠ 0`), intermittent (`δ` recovering
 //!    by more than [`RECOVERY`] after the alarm), drift (`δ` still falling after the estimate
@@ -173,18 +170,13 @@ impl Channel {
     /// One period: healthy force `h`, reconstructed force `f` (N), at time `t` (s).
     fn update(&mut self, p: &DiagnosisParams, h: f64, f: f64, t: f64) {
         let sigma = p.force_noise_n;
-        // Before an alarm the residual of the healthy hypothesis, after it the estimate's own
-        // innovation (the fault changed: an intermittent one switching, a drift going on): a
-        // crossing re-opens the filter's covariance, and the first raises the alarm.
-        let expected = if self.alarm_s.is_none() { h } else { self.theta[0] * h + self.theta[1] };
-        let z = (f - expected) / sigma;
-        if z.is_finite() {
+        let z = (f - h) / sigma;
+        if z.is_finite() && self.alarm_s.is_none() {
             self.cusum[0] = (self.cusum[0] + z - p.cusum_drift).max(0.0);
             self.cusum[1] = (self.cusum[1] - z - p.cusum_drift).max(0.0);
             if self.cusum[0].max(self.cusum[1]) > p.cusum_threshold {
-                self.alarm_s.get_or_insert(t);
+                self.alarm_s = Some(t);
                 self.cov = [[ALARM_PRIOR[0].powi(2), 0.0], [0.0, ALARM_PRIOR[1].powi(2)]];
-                self.cusum = [0.0; 2];
             }
         }
         // Predict (random walks), then update with y = [h, 1] θ + v.

@@ -257,7 +257,7 @@ impl VecCore {
     #[pyo3(signature = (num_envs, *, action_mode="force", road=None, fault=None, params=None,
         control_period=0.01, dt=1e-3, max_episode_steps=1000, reward_weights=None, num_threads=0,
         preview=0, preview_spacing=0.5, observe_fault=false, observe_state=false, observe_force=false,
-        terminate_on_travel=true, k_max=None, gain_schedule="gains",
+        observe_diagnosis=false, terminate_on_travel=true, k_max=None, gain_schedule="gains",
         damper_cancel_max=env::DEFAULT_DAMPER_CANCEL_MAX, gain_law_params=None, residual_on=None,
         residual_scale=0.25, action_scale=1.0, road_history=0, history=0, autoreset=true, seed=0))]
     #[allow(clippy::too_many_arguments)]
@@ -277,6 +277,7 @@ impl VecCore {
         observe_fault: bool,
         observe_state: bool,
         observe_force: bool,
+        observe_diagnosis: bool,
         terminate_on_travel: bool,
         k_max: Option<(f64, f64)>,
         gain_schedule: &str,
@@ -340,6 +341,7 @@ impl VecCore {
             observe_fault,
             observe_state,
             observe_force,
+            observe_diagnosis,
             terminate_on_travel,
             k_max: k_max.map_or(defaults.k_max, |(a, b)| [a, b]),
             gain_schedule: env::GainSchedule::parse(gain_schedule).map_err(to_py)?,

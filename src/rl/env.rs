@@ -42,6 +42,7 @@
 //! | `residual_on`: +2 | the base controller's forces of the last control period, front, rear | N | `residual_scale · force_limit` |
 //! | `residual_on`, gain mode: +A (the action dimension) instead | the base scheduler's action of the last control period | – | 1 |
 //! | `observe_force`: +2 | delivered actuator forces at the end of the period (after faults; a load cell measures them) | N | 0.1 · force_limit |
+//! | `observe_diagnosis`: +6 | the reference fault detector's alarm front, rear (0/1), estimated effectiveness front, rear, estimated force offset front, rear ([`crate::diagnosis`]: from the sensors and the commands, not privileged) | –, –, N | 1, 1, 0.1 · force_limit |
 //! | `road_history = K` (privileged): +K | front road height `j (a+b)/(v K)` s ago minus the height under the front wheel now, j = 1..K (what the rear wheel is about to drive over) | m | 0.05 |
 //! | `history = H`: +H × the above | the observation (all rows above) of the `h`-th previous control period, h = 1..H; after a reset, the reset observation | – | – |
 //!
@@ -74,6 +75,7 @@ use rand_pcg::Pcg64;
 
 use crate::control::sliding::{LawSnapshot, SlidingModeLaw, SlidingParams};
 use crate::control::{Controller, ControllerConfig, ControllerKind, ControllerSnapshot};
+use crate::diagnosis::{DetectorSnapshot, DiagnosisParams, FaultDetector};
 use crate::error::{in_open_closed, non_negative, positive, Error, Result};
 use crate::metrics::indicators;
 use crate::model::car::{derive_seed, Car, CarSnapshot, LaneRun, RANDOMISATION_STREAM, ROAD_STREAM};
@@ -342,6 +344,8 @@ pub struct EnvConfig {
     pub observe_state: bool,
     /// Whether the delivered actuator forces of the last plant step are observed.
     pub observe_force: bool,
+    /// Whether the reference fault detector's diagnosis is observed.
+    pub observe_diagnosis: bool,
     /// Whether going beyond the travel limit ends the episode.
     pub terminate_on_travel: bool,
     /// Largest switching gains `[heave (m/s^(2+α)), pitch (rad/s^(2+α))]` of gain mode. The
@@ -397,6 +401,7 @@ impl Default for EnvConfig {
             observe_fault: false,
             observe_state: false,
             observe_force: false,
+            observe_diagnosis: false,
             terminate_on_travel: true,
             k_max,
             gain_schedule: GainSchedule::Gains,
@@ -577,6 +582,7 @@ impl EnvConfig {
             + if self.observe_state { 3 } else { 0 }
             + if self.residual_on.is_some() { self.base_obs_dim() } else { 0 }
             + if self.observe_force { 2 } else { 0 }
+            + if self.observe_diagnosis { 6 } else { 0 }
             + self.road_history
     }
 
@@ -626,6 +632,19 @@ impl EnvConfig {
         }
         if self.observe_force {
             names.extend(["force_front", "force_rear"].map(String::from));
+        }
+        if self.observe_diagnosis {
+            names.extend(
+                [
+                    "fdi_alarm_front",
+                    "fdi_alarm_rear",
+                    "fdi_effectiveness_front",
+                    "fdi_effectiveness_rear",
+                    "fdi_offset_front",
+                    "fdi_offset_rear",
+                ]
+                .map(String::from),
+            );
         }
         names.extend((1..=self.road_history).map(|j| format!("road_history_{j}")));
         let frame = names.clone();
@@ -838,6 +857,8 @@ pub struct EnvCarSnapshot<'a> {
     law: Option<LawSnapshot<'a>>,
     /// The residual base controller's memory.
     base: Option<ControllerSnapshot<'a>>,
+    /// The fault detector's memory (`observe_diagnosis`).
+    detector: Option<DetectorSnapshot>,
     last_action: Action,
     last_base: Action,
     steps: u32,
@@ -866,6 +887,8 @@ pub struct EnvCar {
     law: Option<Box<SlidingModeLaw>>,
     /// The residual base controller ([`EnvConfig::residual_on`]).
     base: Option<Box<dyn Controller>>,
+    /// The reference fault detector ([`EnvConfig::observe_diagnosis`]).
+    detector: Option<Box<FaultDetector>>,
     last_action: Action,
     /// The residual base's forces of the last control period (N; force mode), or its action
     /// (gain mode).
@@ -924,6 +947,8 @@ impl EnvCar {
         let car = Car::new(cfg.params.clone(), &road, fault, cfg.dt, seed)?;
         let preview = if cfg.preview > 0 { Some(Preview::new(&cfg, &road, seed)?) } else { None };
         let base = cfg.build_base()?;
+        let detector =
+            if cfg.observe_diagnosis { Some(Box::new(FaultDetector::new(DiagnosisParams::default())?)) } else { None };
         let mut env = EnvCar {
             cfg,
             road,
@@ -932,6 +957,7 @@ impl EnvCar {
             preview,
             law,
             base,
+            detector,
             last_action: [0.0; MAX_ACTION_DIM],
             last_base: [0.0; MAX_ACTION_DIM],
             steps: 0,
@@ -971,6 +997,7 @@ impl EnvCar {
             preview: self.preview.as_ref().map(Preview::snapshot),
             law: self.law.as_ref().map(|l| l.snapshot()),
             base: self.base.as_ref().map(|b| b.snapshot()),
+            detector: self.detector.as_ref().map(|d| d.snapshot()),
             last_action: self.last_action,
             last_base: self.last_base,
             steps: self.steps,
@@ -1019,6 +1046,17 @@ impl EnvCar {
             (None, None) => {}
             _ => return Err(corrupt("a residual base controller that does not match the configuration")),
         }
+        if s.detector.is_some() != cfg.observe_diagnosis {
+            return Err(corrupt("a fault detector that does not match the configuration"));
+        }
+        let detector = match s.detector {
+            Some(state) => {
+                let mut d = FaultDetector::new(DiagnosisParams::default()).map_err(corrupt)?;
+                d.restore(state)?;
+                Some(Box::new(d))
+            }
+            None => None,
+        };
         if let Some(f) = &s.fault_sampler {
             f.validate().map_err(corrupt)?;
         }
@@ -1036,6 +1074,7 @@ impl EnvCar {
             preview,
             law,
             base,
+            detector,
             last_action: s.last_action,
             last_base: s.last_base,
             steps: s.steps,
@@ -1159,6 +1198,10 @@ impl EnvCar {
         }
         if let Some(b) = self.base.as_mut() {
             b.reset();
+        }
+        if let Some(d) = self.detector.as_mut() {
+            d.reset();
+            d.update(&self.car, self.cfg.control_steps);
         }
         self.episodes = self.episodes.wrapping_add(1);
         self.last_action = [0.0; MAX_ACTION_DIM];
@@ -1458,6 +1501,9 @@ impl EnvCar {
     #[inline(always)]
     fn end_period(&mut self, period: &Period) -> StepResult {
         let cfg = &*self.cfg;
+        if let Some(d) = self.detector.as_mut() {
+            d.update(&self.car, cfg.control_steps);
+        }
         self.steps += 1;
         let terminated = self.diverged || self.travel;
         // Both may hold at the last step, as with Gymnasium's TimeLimit.
@@ -1552,6 +1598,20 @@ impl EnvCar {
             out[at] = scaled(f[0], unit);
             out[at + 1] = scaled(f[1], unit);
             at += 2;
+        }
+        if let Some(d) = &self.detector {
+            let unit = FORCE_OBS_SCALE * self.car.params().force_limit;
+            let [front, rear] = d.diagnosis();
+            let alarm = |a: bool| if a { 1.0 } else { 0.0 };
+            out[at..at + 6].copy_from_slice(&[
+                alarm(front.alarm),
+                alarm(rear.alarm),
+                scaled(front.effectiveness, 1.0),
+                scaled(rear.effectiveness, 1.0),
+                scaled(front.offset_n, unit),
+                scaled(rear.offset_n, unit),
+            ]);
+            at += 6;
         }
         if cfg.road_history > 0 {
             let road = self.car.road_state();

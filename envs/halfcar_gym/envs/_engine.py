@@ -34,6 +34,7 @@ DEFAULTS: dict[str, Any] = {
     "observe_fault": False,
     "observe": "sensors",
     "observe_force": False,
+    "observe_diagnosis": False,
     "terminate_on_travel": True,
     "k_max": None,
     "gain_schedule": "gains",
@@ -189,7 +190,7 @@ def check_kwargs(kwargs: Mapping[str, Any]) -> dict[str, Any]:
     cfg["history"] = _int("history", cfg["history"], 0, 32)
     if cfg["observe"] not in OBSERVE_MODES:
         raise ValueError(f"observe = {cfg['observe']!r}: expected one of {list(OBSERVE_MODES)}")
-    for name in ("observe_fault", "observe_force", "terminate_on_travel"):
+    for name in ("observe_fault", "observe_force", "observe_diagnosis", "terminate_on_travel"):
         if not isinstance(cfg[name], (bool, np.bool_)):
             raise ValueError(f"{name} = {cfg[name]!r}: expected True or False")
     return cfg
@@ -221,6 +222,7 @@ class Engine:
             observe_fault=bool(cfg["observe_fault"]),
             observe_state=cfg["observe"] == "state",
             observe_force=bool(cfg["observe_force"]),
+            observe_diagnosis=bool(cfg["observe_diagnosis"]),
             residual_on=cfg["residual_on"],
             residual_scale=cfg["residual_scale"],
             action_scale=cfg["action_scale"],

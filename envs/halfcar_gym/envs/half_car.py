@@ -64,6 +64,7 @@ class HalfCarEnv(Snapshots, SamplerControls, gym.Env[np.ndarray, np.ndarray]):
     | `residual_on=name`: next 2 | the base controller's forces of the last period | N | `residual_scale · force_limit` |
     | `residual_on=name`, gain mode: next A (the action dimension) instead | the base scheduler's action of the last period | – | 1 |
     | `observe_force=True`: next 2 | delivered actuator forces at the end of the period (after faults; a load cell) | N | 0.1 · force_limit |
+    | `observe_diagnosis=True`: next 6 | the reference fault detector's alarm front, rear (0/1), estimated effectiveness front, rear, estimated force offset front, rear (from the sensors and the commands: not privileged; :mod:`halfcar_gym.fdi`) | –, –, N | 1, 1, 0.1 · force_limit |
     | `road_history=K`: next K | front road height j·(a+b)/(v K) s ago minus the height under the front wheel now, j = 1..K (privileged: what the rear wheel is about to drive over, what `lqr` uses) | m | 0.05 |
     | `history=H`: last H × all the above | the observation of each of the H previous control periods, newest first (the reset observation before the first) | – | – |
 
@@ -134,6 +135,7 @@ class HalfCarEnv(Snapshots, SamplerControls, gym.Env[np.ndarray, np.ndarray]):
     | `preview` | int | 0 | road preview points (0-64) |
     | `preview_spacing` | float | 0.5 | m between preview points |
     | `observe_fault` | bool | False | add the actuator effectiveness to the observation |
+    | `observe_diagnosis` | bool | False | add the reference fault detector's alarm and estimates (from the sensors; :mod:`halfcar_gym.fdi`) |
     | `observe` | str | `"sensors"` | `"state"` adds the tire deflections and road slope (the whole state, privileged) |
     | `residual_on` | str | None | force mode: the action is a residual force on this controller's (e.g. `"lqr"`); gain mode: a residual on this scheduler's action (`"fosmc"`, `"rbf_fosmc"`, `"fosmc_lqr_damper"` with `gain_schedule="gains_damper"`), the applied action its action plus `a · residual_scale`, clipped |
     | `residual_scale` | float | 0.25 | residual per unit action: force, as a fraction of the force limit (force mode); action units (gain mode) |
