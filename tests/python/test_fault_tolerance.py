@@ -187,3 +187,50 @@ def test_the_sensors_damper_tracker_reports_lqg_ftcs_diagnosis():
     d = policy.diagnosis()
     assert d["alarm"][:, 0].all() and not d["alarm"][:, 1].any()
     assert (d["kind"][:, 0] == hg.FAULT_KIND_NAMES.index("dead")).all()
+
+
+def test_observe_diagnosis_shows_what_lqg_ftc_diagnoses():
+    """The env's observe_diagnosis runs the reference detector on the applied commands: driven by
+    lqg_ftc, its six entries are lqg_ftc's own diagnosis (float32), alarm and estimates."""
+    env = _vec(2, faults=hg.Fault.bias(0.0, -300.0, onset=0.4), observe_diagnosis=True, max_episode_steps=120)
+    names = env.unwrapped._engine.obs_names
+    cols = [names.index(n) for n in ("fdi_alarm_front", "fdi_alarm_rear", "fdi_effectiveness_front",
+                                     "fdi_effectiveness_rear", "fdi_offset_front", "fdi_offset_rear")]  # fmt: skip
+    obs, _ = env.reset(seed=12)
+    np.testing.assert_array_equal(obs[:, cols[:2]], 0.0)
+    policy = hg.ReferencePolicy(env, "lqg_ftc")
+    for _ in range(100):
+        actions, _ = policy.predict(obs)
+        obs, *_ = env.step(actions)
+        seen = obs[:, cols]
+        policy.predict(obs)  # the diagnosis of the period just driven (same actions until stepped)
+        d = policy.diagnosis()
+        unit = 0.1 * hg.default_params()["force_limit"]
+        expect = np.concatenate([d["alarm"], d["effectiveness"], d["bias_n"] / unit], axis=1).astype(
+            np.float32
+        )
+        np.testing.assert_allclose(seen, expect, rtol=1e-6, atol=1e-6)
+    assert (obs[:, cols[1]] == 1.0).all() and (obs[:, cols[0]] == 0.0).all()
+    np.testing.assert_allclose(obs[:, cols[5]] * unit, -300.0, atol=1.0)
+
+
+def test_observe_diagnosis_continues_from_a_snapshot_after_the_alarm():
+    def make():
+        return _vec(
+            2, faults=hg.Fault.dead(True, False, onset=0.3), observe_diagnosis=True, max_episode_steps=200
+        )
+
+    env, rng = make(), np.random.default_rng(1)
+    env.reset(seed=4)
+    for _ in range(60):
+        env.step(rng.uniform(-0.3, 0.3, size=(2, 2)).astype(np.float32))
+    state = env.unwrapped.get_state()
+    other = make()
+    other.unwrapped.set_state(state)
+    for _ in range(60):
+        a = rng.uniform(-0.3, 0.3, size=(2, 2)).astype(np.float32)
+        o1, *_ = env.step(a)
+        o2, *_ = other.step(a)
+        np.testing.assert_array_equal(o1, o2)
+    names = env.unwrapped._engine.obs_names
+    assert (o1[:, names.index("fdi_alarm_front")] == 1.0).all()
