@@ -2,11 +2,14 @@
 (each kind, front and rear), both stuck, random faults and healthy cars, on the same held-out
 cars (benchmark env, force mode, 10 ms, 5 s runs, fault from t = 1 s, seeds 880000+).
 
-    .venv/bin/python scripts/fault_tolerance_table.py [--cars 16] [--agents a,b,...|DIR,...]
+    .venv/bin/python scripts/fault_tolerance_table.py [--cars 16] [--gain] [--agents a,b,...|DIR,...]
 
 Prints a Markdown table (mean of the paired ratios cost / passive) and, for ``lqg_ftc`` against
 ``lqr_fault_aware`` (told the faults) and ``rbf_fosmc_ftc``, the paired difference with its 95 % CI
-(Student t over cars).
+(Student t over cars). ``--gain`` adds the gain-mode references (``rbf_gain``, the paper's RBF
+scheduling, and ``fosmc_lqg_ftc_damper``, the damper weights tracking ``lqg_ftc``) on the same cars
+and cost; agents run in their own action mode and are compared with ``lqg_ftc`` and
+``rbf_fosmc_ftc`` (force mode) or with ``fosmc_lqg_ftc_damper`` and ``rbf_gain`` (gain mode).
 """
 
 from __future__ import annotations
@@ -17,11 +20,12 @@ import gymnasium as gym
 import numpy as np
 
 import halfcar_gym as hg
-from halfcar_gym._registration import BENCHMARK_ENV_ID
+from halfcar_gym.benchmark.entries import GAIN_CONTROLLERS, env_id_of
 from halfcar_gym.evaluate import ci95
 
 SEED = 880_000
 POLICIES = ("rbf_fosmc_ftc", "lqr", "lqr_fault_aware", "lqg", "lqg_ftc")
+GAIN_POLICIES = ("rbf_gain", "fosmc_lqg_ftc_damper")
 
 
 def cases() -> dict[str, object]:
@@ -50,13 +54,25 @@ def _agent(spec: str):
 
 
 def run(name: str, fault: object, cars: int, agent=None) -> np.ndarray:
-    kw = {} if agent is None else {k: v for k, v in agent.env_kwargs.items() if k != "faults"}
-    kw.update({"action_mode": "force", "max_episode_steps": 500})
+    """Mean cost per step of each of ``cars`` cars under ``name`` (a reference, or ``agent``)."""
+    if agent is not None:
+        kw = {k: v for k, v in agent.env_kwargs.items() if k not in ("faults", "reward_weights")}
+    elif name in GAIN_POLICIES:
+        kw = {"action_mode": "gain", "gain_schedule": GAIN_CONTROLLERS.get(name, "gains")}
+    else:
+        kw = {"action_mode": "force"}
+    kw["max_episode_steps"] = 500
     if fault is not None:
         kw["faults"] = fault
-    env = gym.make_vec(BENCHMARK_ENV_ID, num_envs=cars, vectorization_mode="vector_entry_point", **kw)
+    env_id = env_id_of(kw.get("action_mode", "force"))
+    env = gym.make_vec(env_id, num_envs=cars, vectorization_mode="vector_entry_point", **kw)
     obs, _ = env.reset(seed=SEED)
-    policy = agent if agent is not None else hg.ReferencePolicy(env, name)
+    if agent is not None:
+        policy = agent
+    elif name == "rbf_gain":
+        policy = hg.RbfGainScheduler(env)
+    else:
+        policy = hg.ReferencePolicy(env, name)
     cost = np.zeros(cars)
     for _ in range(500):
         actions, _ = policy.predict(obs)
@@ -69,19 +85,29 @@ def run(name: str, fault: object, cars: int, agent=None) -> np.ndarray:
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--cars", type=int, default=16)
-    ap.add_argument("--agents", default="", help="shipped agents or run folders (force mode) to add")
+    ap.add_argument("--gain", action="store_true", help="add the gain-mode references")
+    ap.add_argument("--agents", default="", help="shipped agents or run folders to add")
     args = ap.parse_args()
     agents = {a: _agent(a) for a in args.agents.split(",") if a}
-    names = [*POLICIES, *agents]
+    references = [*POLICIES, *(GAIN_POLICIES if args.gain else ())]
+    names = [*references, *agents]
     compared = [("lqg_ftc", "lqr_fault_aware"), ("lqg_ftc", "rbf_fosmc_ftc")]
-    compared += [(a, "lqg_ftc") for a in agents] + [(a, "rbf_fosmc_ftc") for a in agents]
+    if args.gain:
+        compared.append(("fosmc_lqg_ftc_damper", "rbf_gain"))
+    for a, agent in agents.items():
+        gain = agent.env_kwargs.get("action_mode") == "gain"
+        bases = ("fosmc_lqg_ftc_damper", "rbf_gain") if gain else ("lqg_ftc", "rbf_fosmc_ftc")
+        compared += [(a, b) for b in bases]
+    missing = {b for _, b in compared} - set(names)
+    if missing:
+        ap.error(f"--agents in gain mode need --gain (their references {sorted(missing)})")
     head = [f"{a} − {b} (95 % CI)" for a, b in compared]
     print("| fault | " + " | ".join(names + head) + " |")
     print("|---|" + "---:|" * (len(names) + len(head)))
     for label, fault in cases().items():
         cars = 3 * args.cars if label.startswith("random") else args.cars
         base = run("passive", fault, cars)
-        ratio = {n: run(n, fault, cars) / base for n in POLICIES}
+        ratio = {n: run(n, fault, cars) / base for n in references}
         ratio.update({a: run(a, fault, cars, agent) / base for a, agent in agents.items()})
         cells = [f"{ratio[n].mean():.3f}" for n in names]
         for a, b in compared:

@@ -947,8 +947,11 @@ impl EnvCar {
         let car = Car::new(cfg.params.clone(), &road, fault, cfg.dt, seed)?;
         let preview = if cfg.preview > 0 { Some(Preview::new(&cfg, &road, seed)?) } else { None };
         let base = cfg.build_base()?;
-        let detector =
-            if cfg.observe_diagnosis { Some(Box::new(FaultDetector::new(DiagnosisParams::default())?)) } else { None };
+        let detector = if cfg.observe_diagnosis {
+            Some(Box::new(FaultDetector::new(DiagnosisParams::default())?))
+        } else {
+            None
+        };
         let mut env = EnvCar {
             cfg,
             road,

@@ -194,8 +194,8 @@ def test_observe_diagnosis_shows_what_lqg_ftc_diagnoses():
     lqg_ftc, its six entries are lqg_ftc's own diagnosis (float32), alarm and estimates."""
     env = _vec(2, faults=hg.Fault.bias(0.0, -300.0, onset=0.4), observe_diagnosis=True, max_episode_steps=120)
     names = env.unwrapped._engine.obs_names
-    cols = [names.index(n) for n in ("fdi_alarm_front", "fdi_alarm_rear", "fdi_effectiveness_front",
-                                     "fdi_effectiveness_rear", "fdi_offset_front", "fdi_offset_rear")]  # fmt: skip
+    fdi = [f"fdi_{q}_{a}" for q in ("alarm", "effectiveness", "offset") for a in ("front", "rear")]
+    cols = [names.index(n) for n in fdi]
     obs, _ = env.reset(seed=12)
     np.testing.assert_array_equal(obs[:, cols[:2]], 0.0)
     policy = hg.ReferencePolicy(env, "lqg_ftc")
