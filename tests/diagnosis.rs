@@ -179,3 +179,39 @@ fn lqg_ftc_continues_from_a_snapshot_mid_estimate() {
     let wrong = encode(&build(ControllerKind::Lqg).snapshot()).unwrap();
     assert!(restored.restore(decode(&wrong).unwrap()).is_err(), "an lqg snapshot is refused");
 }
+
+/// On an on/off fault `lqg_ftc` keeps commanding the actuator while it delivers nothing (the
+/// probe), so that it sees it come back: after the first cycle its estimate of the front's
+/// effectiveness follows each switch within a few control periods (the fault's own phases).
+#[test]
+fn lqg_ftc_follows_an_intermittent_actuator() {
+    let road = RoadSpec::iso8608("B", 60.0 / 3.6).unwrap();
+    let flicker = FaultKind::Intermittent { period_s: 1.0, duty: 0.5, effectiveness: 0.0 };
+    let fault = front(flicker, 1.0);
+    let mut c = car(&road, fault, 3);
+    let mut ftc = build(ControllerKind::LqgFtc);
+    let (mut off_commands, mut wrong) = (0.0_f64, 0);
+    for k in 0..500 {
+        let u = ftc.command(&c);
+        let t = c.time();
+        if fault.front.effectiveness(t) == 0.0 {
+            off_commands = off_commands.max(u[0].abs());
+        }
+        // From the second cycle on, 5 periods after each switch, the estimate (of the period
+        // just driven) matches the phase.
+        let since_switch = ((t - 1.0) % 0.5 + 1e-9) % 0.5;
+        if t > 2.0 && since_switch > 0.05 {
+            let d = ftc.diagnosis().unwrap()[0];
+            if (d.effectiveness - fault.front.effectiveness(t - 0.005)).abs() > 0.2 {
+                wrong += 1;
+            }
+        }
+        for _ in 0..STEPS {
+            c.step(u);
+        }
+    }
+    let d = ftc.diagnosis().unwrap()[0];
+    assert_eq!(d.kind, kind::INTERMITTENT, "{d:?}");
+    assert!(off_commands > 50.0, "the silent actuator is probed: largest command {off_commands} N");
+    assert_eq!(wrong, 0, "periods whose estimate missed the phase");
+}

@@ -8,7 +8,12 @@
 //!   [`EFFECTIVENESS_STEP`], with hysteresis so that an estimate on a boundary does not flip
 //!   designs) and the estimated offset `b̂` as a known force ([`RegisterDesign::command`]'s
 //!   feed-forward): a dead or stuck actuator (`δ̂ ≈ 0`) is no longer commanded, a stuck one's
-//!   force and a bias are compensated by the other actuator and the gains.
+//!   force and a bias are compensated by the other actuator and the gains;
+//! * keeps **probing** an actuator it designs for as delivering nothing (`δ̂` below
+//!   [`NO_RESPONSE`]): it commands [`PROBE_FRACTION`] of what the design for a healthy actuator
+//!   there would command. A dead or stuck actuator delivers nothing of it (the probe costs only
+//!   its effort); an intermittent one that comes back delivers a useful force at once, and the
+//!   detector sees it recover (a design that commanded 0 N would never learn it had).
 //!
 //! Not privileged: it reads the sensor observation, its own commands and the car's nominal
 //! parameters (as `lqg`), nothing of the faults.
@@ -17,10 +22,25 @@ use std::sync::Arc;
 use super::family::{Controller, ControllerSnapshot};
 use super::lqg::{Lqg, LqgSnapshot};
 use super::lqr::{shared_register_design, LqrParams, RegisterDesign, RegisterSpec, EFFECTIVENESS_STEP};
-use crate::diagnosis::{ActuatorDiagnosis, DetectorSnapshot, DiagnosisParams, FaultDetector};
+use crate::diagnosis::{ActuatorDiagnosis, DetectorSnapshot, DiagnosisParams, FaultDetector, NO_RESPONSE};
 use crate::error::Result;
 use crate::model::car::Car;
 use serde::{Deserialize, Serialize};
+
+/// Share of the healthy design's command that probes a non-responsive actuator.
+pub const PROBE_FRACTION: f64 = 1.0;
+
+/// A register design and the spec it was made for.
+type CachedDesign = Option<(RegisterSpec, Option<Arc<RegisterDesign>>)>;
+
+/// The cached design for `spec` (made, or taken from the shared cache, when the spec changes).
+fn design_for(cache: &mut CachedDesign, spec: RegisterSpec) -> Option<Arc<RegisterDesign>> {
+    if cache.as_ref().is_none_or(|(s, _)| *s != spec) {
+        let made = shared_register_design(&spec);
+        *cache = Some((spec, made));
+    }
+    cache.as_ref().and_then(|(_, d)| d.clone())
+}
 
 /// What a snapshot stores of an [`LqgFtc`]: the filter's, the detector's and the design's
 /// memory.
@@ -41,8 +61,9 @@ pub struct LqgFtc {
     period: f64,
     /// Effectiveness of the design in use, per actuator (1 until an alarm).
     designed: [f64; 2],
-    /// The register design in use and its spec.
-    design: Option<(RegisterSpec, Option<Arc<RegisterDesign>>)>,
+    /// The register design in use, and the probe's (healthy where the design has nothing).
+    design: CachedDesign,
+    probe: CachedDesign,
     /// Whether the filter takes the commands the car was given (another law applies them, e.g.
     /// a damper tracker) rather than this controller's own.
     applied: bool,
@@ -59,6 +80,7 @@ impl LqgFtc {
             period,
             designed: [1.0; 2],
             design: None,
+            probe: None,
             applied: false,
         })
     }
@@ -145,14 +167,28 @@ impl Controller for LqgFtc {
         let effectiveness = self.effectiveness_to_design(&diagnosis);
         let mut spec = RegisterSpec::for_car(car, &LqrParams { preview_s: 0.0, ..self.params }, self.period);
         spec.effectiveness = effectiveness;
-        if self.design.as_ref().is_none_or(|(s, _)| *s != spec) {
-            let made = shared_register_design(&spec);
-            self.design = Some((spec, made));
-        }
-        let Some((_, Some(design))) = self.design.as_ref() else { return [0.0; 2] };
+        let silent: [bool; 2] = std::array::from_fn(|i| diagnosis[i].alarm && effectiveness[i] < NO_RESPONSE);
+        let probe_spec = silent.iter().any(|&s| s).then(|| {
+            let mut probe = spec.clone();
+            probe.effectiveness = std::array::from_fn(|i| if silent[i] { 1.0 } else { effectiveness[i] });
+            probe
+        });
+        let Some(design) = design_for(&mut self.design, spec) else { return [0.0; 2] };
         let offsets = std::array::from_fn(|i| if diagnosis[i].alarm { diagnosis[i].offset_n } else { 0.0 });
-        let (x, rho) = self.lqg.estimate();
-        let u = design.command(x, rho, offsets);
+        let probe = probe_spec.and_then(|spec| design_for(&mut self.probe, spec));
+        let u = {
+            let (x, rho) = self.lqg.estimate();
+            let mut u = design.command(x, &rho, offsets);
+            if let Some(probe) = probe {
+                let healthy = probe.command(x, &rho, offsets);
+                for i in 0..2 {
+                    if silent[i] {
+                        u[i] = PROBE_FRACTION * healthy[i];
+                    }
+                }
+            }
+            u
+        };
         self.lqg.hold(car, u)
     }
 }

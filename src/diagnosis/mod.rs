@@ -17,8 +17,9 @@
 //!    do not heal) and re-opens the filter's covariance so that it re-learns at once;
 //! 5. **classifies** an alarmed actuator from its estimates: dead (`δ ≈ 0`, `|b| < σ`), stuck
 //!    (`δ ≈ 0`, `b` the frozen force), bias (`δ ≈ 1`, `b ≠ 0`), intermittent (`δ` recovering
-//!    by more than [`RECOVERY`] after the alarm), drift (`δ` still falling after the estimate
-//!    settled), else loss of effectiveness (`gain`).
+//!    by more than [`RECOVERY`] after the alarm; from then on `δ`'s random walk is
+//!    [`INTERMITTENT_WALK`], so that the estimate follows the switching), drift (`δ` still
+//!    falling after the estimate settled), else loss of effectiveness (`gain`).
 //!
 //! It reads only what the sensor observation holds (accelerations, deflections and their rates)
 //! and the commands issued, besides the car's nominal parameters; it is told nothing of the
@@ -94,7 +95,7 @@ impl DiagnosisParams {
 /// Prior standard deviations the filter re-opens to at an alarm: effectiveness, offset (N).
 const ALARM_PRIOR: [f64; 2] = [0.5, 1000.0];
 /// `δ` below which an actuator counts as delivering nothing of its command.
-const NO_RESPONSE: f64 = 0.15;
+pub const NO_RESPONSE: f64 = 0.15;
 /// `δ` above which an actuator counts as fully responsive.
 const FULL_RESPONSE: f64 = 0.85;
 /// How long after the alarm the estimates count as settled, s: the reference `δ` of the drift
@@ -104,6 +105,9 @@ const SETTLE_S: f64 = 0.3;
 const DRIFT_DROP: f64 = 0.03;
 /// `δ` rising this far above its lowest value since the alarm marks an intermittent fault.
 pub const RECOVERY: f64 = 0.3;
+/// Random-walk standard deviation of `δ` per control period once a fault reads as
+/// intermittent: the estimate then follows each on/off switch within a period or two.
+pub const INTERMITTENT_WALK: f64 = 0.3;
 
 /// What the detector says of one actuator now.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -180,7 +184,8 @@ impl Channel {
             }
         }
         // Predict (random walks), then update with y = [h, 1] θ + v.
-        self.cov[0][0] += p.effectiveness_walk.powi(2);
+        let walk = if self.recovering { INTERMITTENT_WALK } else { p.effectiveness_walk };
+        self.cov[0][0] += walk.powi(2);
         self.cov[1][1] += p.offset_walk_n.powi(2);
         let row = [h, 1.0];
         let ph = [self.cov[0][0] * row[0] + self.cov[0][1], self.cov[1][0] * row[0] + self.cov[1][1]];
