@@ -191,7 +191,7 @@ fn lqg_ftc_follows_an_intermittent_actuator() {
     let mut c = car(&road, fault, 3);
     let mut ftc = build(ControllerKind::LqgFtc);
     let (mut off_commands, mut wrong) = (0.0_f64, 0);
-    for k in 0..500 {
+    for _ in 0..500 {
         let u = ftc.command(&c);
         let t = c.time();
         if fault.front.effectiveness(t) == 0.0 {
