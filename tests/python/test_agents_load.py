@@ -150,6 +150,16 @@ def test_a_run_without_its_normalisation_statistics_is_refused(run, tmp_path):
         agents.load(mine)
 
 
+def _truncate(path: Path, share: float) -> None:
+    data = path.read_bytes()
+    path.write_bytes(data[: int(len(data) * share)])
+
+
+def _set_algo(path: Path, algo: str) -> None:
+    meta = json.loads(path.read_text())
+    path.write_text(json.dumps({**meta, "algo": algo}))
+
+
 @pytest.mark.parametrize(
     "damage, file, match",
     [
@@ -157,7 +167,10 @@ def test_a_run_without_its_normalisation_statistics_is_refused(run, tmp_path):
         (lambda p: (p / "vecnormalize.pkl").write_bytes(b"\x80\x04junk"), "vecnormalize.pkl",
          "not a readable"),
         (lambda p: (p / "model.zip").write_bytes((p / "model.zip").read_bytes()[:500]), "model.zip",
-         "not a loadable PPO model"),
+         "not a whole zip archive"),
+        (lambda p: _truncate(p / "model.zip", 0.5), "model.zip", "truncated"),
+        (lambda p: _truncate(p / "model.zip", 0.999), "model.zip", "truncated"),
+        (lambda p: _set_algo(p / "meta.json", "sac"), "model.zip", "the training record says algo 'sac'"),
         (lambda p: (p / "meta.json").write_text("[]"), "meta.json", "expected a JSON object"),
         (lambda p: (p / "meta.json").write_text("{not json"), "meta.json", "not a readable JSON"),
         (lambda p: (p / "meta.json").write_text(json.dumps({"algo": "ppo", "env_kwargs": {}})), "meta.json",

@@ -244,6 +244,7 @@ class Agent:
         self.action_mode: str = meta.get("action_mode", "force")
         self._files = (model_zip, norm)
         cls = _algorithms(meta["algo"], str(path / "meta.json"))
+        _check_zip(model_zip, model_file)
         try:
             # Inference only: the training schedules are not needed (RL Zoo's are functions of
             # rl_zoo3, which need not be installed), as RL Zoo's own enjoy.py loads them.
@@ -251,6 +252,12 @@ class Agent:
         except (zipfile.BadZipFile, EOFError, KeyError, ValueError, RuntimeError, pickle.PickleError) as e:
             raise ValueError(
                 f"{model_file}: not a loadable {cls.__name__} model ({type(e).__name__}: {e})"
+            ) from None
+        except (AssertionError, AttributeError, TypeError) as e:
+            # SB3 builds the algorithm's policy from the saved one: another algorithm's fails here.
+            raise ValueError(
+                f"{model_file}: not a loadable {cls.__name__} model: the training record says algo "
+                f"{meta['algo']!r}; was the model saved by another algorithm? ({type(e).__name__}: {e})"
             ) from None
         self.meta.setdefault("timesteps", int(getattr(self.model, "num_timesteps", 0)))
         self._norm = None if norm is None else _read_norm(norm, norm_file)
@@ -310,6 +317,22 @@ class Agent:
         return (
             f"Agent({self.name!r}, algo={m.get('algo')!r}, env_id={self.env_id!r}, "
             f"steps={m.get('timesteps')}, seed={m.get('seed')})"
+        )
+
+
+def _check_zip(data: bytes, where: str) -> None:
+    """Refuse a model file that is not a whole zip archive (truncated, damaged), naming it."""
+    try:
+        with zipfile.ZipFile(io.BytesIO(data)) as archive:
+            damaged = archive.testzip()
+            names = set(archive.namelist())
+    except (zipfile.BadZipFile, EOFError, OSError, ValueError) as e:
+        raise ValueError(f"{where}: not a whole zip archive, truncated or damaged ({e})") from None
+    if damaged is not None:
+        raise ValueError(f"{where}: damaged zip archive (member {damaged!r} fails its checksum)")
+    if "data" not in names:
+        raise ValueError(
+            f"{where}: no 'data' member: not a whole stable-baselines3 model (truncated, or another file)"
         )
 
 
