@@ -60,6 +60,12 @@ for seed in 1 2; do  # extra training seeds of the two best memory agents (docs/
   run ppo-force-road-healthy "$seed" --algo ppo --action-mode force "${RD[@]}" &
   run ppo-force-residual-lqg-curriculum "$seed" "${RL[@]}" & wait
 done
+# Fault tolerance from the sensors (docs/results.md, "Fault tolerance from the sensors"): the
+# reference detector's alarm and estimates observed (computed from the sensors, not privileged),
+# the delivered forces and the 8 previous frames; seed 1 is reported beside the shipped seed 0.
+FT=(--algo ppo --action-mode force --faults curriculum --observe sensors --no-observe-fault --history 8 --action-scale 0.25)
+run ppo-force-sensors-fdi-curriculum 0 "${FT[@]}" --observe-diagnosis &
+run ppo-force-sensors-fdi-curriculum 1 "${FT[@]}" --observe-diagnosis & wait
 # SAC's curve plateaus with ±0.01 of noise: it ships the evaluation callback's best model (RL Zoo's
 # --load-best, chosen on the evaluation cars), PPO's best is its last (docs/results.md).
 .venv/bin/python agents/ship.py runs/sac-force-road-linear-healthy-s0 sac-force-road-linear-healthy --best
@@ -69,6 +75,6 @@ for name in ppo-force-road-linear-healthy ppo-force-sensors-history-linear-healt
             ppo-force-healthy ppo-force-curriculum ppo-force-curriculum-forcesensor ppo-force-sensors-curriculum \
             ppo-gain-healthy ppo-gain-curriculum ppo-gain-damper-healthy ppo-gain-damper-curriculum \
             ppo-gain-damper-tracker-curriculum ppo-gain-damper-tracker-fault-aware-curriculum \
-            ppo-force-curriculum-no-stuck ppo-residual-lqr-curriculum; do
+            ppo-force-curriculum-no-stuck ppo-residual-lqr-curriculum ppo-force-sensors-fdi-curriculum; do
   .venv/bin/python agents/ship.py "runs/$name-s0" "$name"
 done

@@ -10,6 +10,8 @@ Prints a Markdown table (mean of the paired ratios cost / passive) and, for ``lq
 scheduling, and ``fosmc_lqg_ftc_damper``, the damper weights tracking ``lqg_ftc``) on the same cars
 and cost; agents run in their own action mode and are compared with ``lqg_ftc`` and
 ``rbf_fosmc_ftc`` (force mode) or with ``fosmc_lqg_ftc_damper`` and ``rbf_gain`` (gain mode).
+``--action-clip A`` clips the force-mode references' actions to ±A (a share of the force limit:
+what they lose in an agent's action range, e.g. 0.25 for ``action_scale = 0.25``).
 """
 
 from __future__ import annotations
@@ -53,8 +55,9 @@ def _agent(spec: str):
     return agents.load(spec)
 
 
-def run(name: str, fault: object, cars: int, agent=None) -> np.ndarray:
-    """Mean cost per step of each of ``cars`` cars under ``name`` (a reference, or ``agent``)."""
+def run(name: str, fault: object, cars: int, agent=None, clip: float | None = None) -> np.ndarray:
+    """Mean cost per step of each of ``cars`` cars under ``name`` (a reference, or ``agent``);
+    ``clip``: the actions clipped to ±clip."""
     if agent is not None:
         kw = {k: v for k, v in agent.env_kwargs.items() if k not in ("faults", "reward_weights")}
     elif name in GAIN_POLICIES:
@@ -76,6 +79,8 @@ def run(name: str, fault: object, cars: int, agent=None) -> np.ndarray:
     cost = np.zeros(cars)
     for _ in range(500):
         actions, _ = policy.predict(obs)
+        if clip is not None:
+            actions = np.clip(actions, -clip, clip)
         obs, reward, *_ = env.step(actions)
         cost -= reward
     env.close()
@@ -87,7 +92,10 @@ def main() -> None:
     ap.add_argument("--cars", type=int, default=16)
     ap.add_argument("--gain", action="store_true", help="add the gain-mode references")
     ap.add_argument("--agents", default="", help="shipped agents or run folders to add")
+    ap.add_argument("--action-clip", type=float, default=None, help="clip the force references' actions")
     args = ap.parse_args()
+    if args.action_clip is not None and not 0.0 < args.action_clip <= 1.0:
+        ap.error(f"--action-clip {args.action_clip}: expected a share of the force limit in (0, 1]")
     agents = {a: _agent(a) for a in args.agents.split(",") if a}
     references = [*POLICIES, *(GAIN_POLICIES if args.gain else ())]
     names = [*references, *agents]
@@ -107,7 +115,10 @@ def main() -> None:
     for label, fault in cases().items():
         cars = 3 * args.cars if label.startswith("random") else args.cars
         base = run("passive", fault, cars)
-        ratio = {n: run(n, fault, cars) / base for n in references}
+        ratio = {
+            n: run(n, fault, cars, clip=None if n in GAIN_POLICIES else args.action_clip) / base
+            for n in references
+        }
         ratio.update({a: run(a, fault, cars, agent) / base for a, agent in agents.items()})
         cells = [f"{ratio[n].mean():.3f}" for n in names]
         for a, b in compared:
