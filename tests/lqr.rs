@@ -9,11 +9,11 @@ use halfcar::control::lqr::{
 };
 use halfcar::control::{Controller, ControllerConfig, ControllerKind};
 use halfcar::error::Error;
+use halfcar::metrics::cost::RewardWeights;
 use halfcar::model::car::Car;
 use halfcar::model::fault::Fault;
 use halfcar::model::params::Params;
 use halfcar::model::road::{RoadSpec, ISO_N00};
-use halfcar::rl::env::RewardWeights;
 use nalgebra::{DMatrix, SVector};
 
 fn scalar(v: f64) -> DMatrix<f64> {

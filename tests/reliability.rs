@@ -2,15 +2,16 @@
 //! one step, a snapshot whose bytes changed anywhere is refused by its checksum, configuration
 //! differences are named field by field, and long runs stay inside physical bounds.
 use halfcar::control::{ControllerConfig, ControllerKind};
+use halfcar::metrics::cost::RewardWeights;
 use halfcar::model::car::Car;
 use halfcar::model::fault::{ActuatorFault, Fault, FaultKind};
 use halfcar::model::params::Params;
 use halfcar::model::road::RoadSpec;
 use halfcar::rl::batch::Batch;
-use halfcar::rl::env::{EnvConfig, RewardWeights};
+use halfcar::rl::config_compare::{config_differences, config_fingerprint};
+use halfcar::rl::env::EnvConfig;
 use halfcar::rl::fault_sampler::FaultSamplerConfig;
 use halfcar::sim;
-use halfcar::snapshot::{config_differences, config_fingerprint};
 
 mod common;
 use common::{load, save, Out};

@@ -1,6 +1,7 @@
 //! Running RMS of the paper's six indicators (eq. 44), ISO 2631-1 Wk-weighted body acceleration,
 //! travel-limit hits, tire lift-off and peak force.
 
+pub mod cost;
 pub mod iso2631;
 pub mod lanes;
 pub mod wk_bank;

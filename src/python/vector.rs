@@ -22,11 +22,13 @@ use crate::control::sliding::SlidingParams;
 use crate::control::{ControllerConfig, ControllerKind};
 use crate::error::Error;
 use crate::memory::try_filled;
+use crate::metrics::cost::RewardWeights;
 use crate::metrics::INDICATORS;
 use crate::rl::batch::{Batch, BatchSnapshot, ResetSeeds, StepBuffers};
-use crate::rl::env::{self, ActionMode, EnvConfig, RewardWeights, INFO_DIM};
+use crate::rl::config_compare::{config_differences, config_fingerprint};
+use crate::rl::env::{self, ActionMode, EnvConfig, INFO_DIM};
 use crate::rl::policy::{PolicySnapshot, ReferencePolicy, DIAGNOSIS_DIM};
-use crate::snapshot::{self, config_differences, config_fingerprint};
+use crate::snapshot;
 use serde::{Deserialize, Serialize};
 
 /// The flat info layout: `(key, start, stop)` column ranges of the info array.

@@ -77,6 +77,7 @@ use crate::control::sliding::{LawSnapshot, SlidingModeLaw, SlidingParams};
 use crate::control::{Controller, ControllerConfig, ControllerKind, ControllerSnapshot};
 use crate::diagnosis::{DetectorSnapshot, DiagnosisParams, FaultDetector};
 use crate::error::{in_open_closed, non_negative, positive, Error, Result};
+use crate::metrics::cost::{RewardWeights, REWARD_WEIGHT_NAMES};
 use crate::metrics::indicators;
 use crate::model::car::{derive_seed, Car, CarSnapshot, LaneRun, RANDOMISATION_STREAM, ROAD_STREAM};
 use crate::model::fault::{Fault, FaultKind};
@@ -258,61 +259,6 @@ pub fn gain_band(law: &SlidingParams, control_period: f64) -> Result<[f64; 2]> {
     // round control periods (2.4, not 2.4000000000000004, at 10 ms).
     let headroom = GAIN_LOOP_BOUND - law.epsilon * control_period;
     Ok([law.boundary[0] * headroom / control_period, law.boundary[1] * headroom / control_period])
-}
-
-/// Weights of the reward terms (all `>= 0`).
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-pub struct RewardWeights {
-    /// Body heave acceleration.
-    pub body_acc: f64,
-    /// Pitch acceleration.
-    pub pitch_acc: f64,
-    /// Suspension deflections.
-    pub deflection: f64,
-    /// Dynamic tire loads.
-    pub tire_load: f64,
-    /// Control effort.
-    pub effort: f64,
-    /// Per remaining step on termination.
-    pub termination: f64,
-}
-
-impl Default for RewardWeights {
-    fn default() -> Self {
-        RewardWeights {
-            body_acc: 1.0,
-            pitch_acc: 0.5,
-            deflection: 1.0,
-            tire_load: 0.5,
-            effort: 0.01,
-            termination: 5.0,
-        }
-    }
-}
-
-/// Names of the reward weights, as `set` spells them.
-pub const REWARD_WEIGHT_NAMES: [&str; 6] =
-    ["body_acc", "pitch_acc", "deflection", "tire_load", "effort", "termination"];
-
-impl RewardWeights {
-    /// Set the weight `name` to `value` (finite, `>= 0`).
-    pub fn set(&mut self, name: &str, value: f64) -> Result<()> {
-        let field = format!("reward_weights[{name:?}]");
-        let v = non_negative(&field, value)?;
-        let slot = match name {
-            "body_acc" => &mut self.body_acc,
-            "pitch_acc" => &mut self.pitch_acc,
-            "deflection" => &mut self.deflection,
-            "tire_load" => &mut self.tire_load,
-            "effort" => &mut self.effort,
-            "termination" => &mut self.termination,
-            other => {
-                return Err(Error::invalid("reward_weights", other, REWARD_WEIGHT_NAMES.join(", ")));
-            }
-        };
-        *slot = v;
-        Ok(())
-    }
 }
 
 /// Everything shared by the cars of one environment.

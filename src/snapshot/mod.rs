@@ -30,9 +30,6 @@
 //! `f32` fractional memory, version 7 before the fault detector's tuning in every controller
 //! configuration (`lqg_ftc`) and a stuck actuator froze at the force of the onset's command
 //! (now at the force delivered just before the onset); none is read.
-mod config;
-
-pub use config::{config_differences, config_fingerprint};
 
 use serde::de::DeserializeOwned;
 use serde::Serialize;

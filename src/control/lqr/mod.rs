@@ -25,10 +25,10 @@ pub use road_register::{RegisterDesign, RegisterSpec};
 
 use crate::control::family::{Controller, ControllerSnapshot};
 use crate::error::{non_negative, positive, Error, Result};
+use crate::metrics::cost::RewardWeights;
 use crate::model::car::Car;
 use crate::model::fault::FaultKind;
 use crate::model::road::RoadState;
-use crate::rl::env::RewardWeights;
 use serde::{Deserialize, Serialize};
 use std::sync::{Arc, Mutex, OnceLock};
 

@@ -2,10 +2,11 @@
 //! snapshot's configuration differs from an environment's, as the user spells them.
 use serde::Serialize;
 
-use super::{checksum, encode};
+use crate::metrics::cost::{RewardWeights, REWARD_WEIGHT_NAMES};
 use crate::model::params::NUMERIC_FIELDS;
 use crate::model::road::RoadSpec;
-use crate::rl::env::{EnvConfig, RewardWeights, REWARD_WEIGHT_NAMES};
+use crate::rl::env::EnvConfig;
+use crate::snapshot::{checksum, encode};
 
 /// The snapshot bytes of `v` (empty if it could not be serialised, which no configuration type
 /// does: they hold numbers, strings, options and sequences of known length).
