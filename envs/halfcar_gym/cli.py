@@ -484,6 +484,8 @@ def train_cmd(args: argparse.Namespace, argv: Sequence[str] | None) -> int:
 
     if args.out is not None:
         _check_out_dir(args.out)
+    threads, source = training.learner_threads(args.threads)
+    print(f"torch threads: {threads}, {source} (--threads N to change)", flush=True)
     result = training.train(
         args.algo,
         args.action_mode,
@@ -500,6 +502,7 @@ def train_cmd(args: argparse.Namespace, argv: Sequence[str] | None) -> int:
         hyperparams=_train_params(args.params),
         progress=not args.no_progress,
         command=shlex.join(["halfcar-gym", *(sys.argv[1:] if argv is None else argv)]),
+        threads=args.threads,
     )
     print(
         f"trained {args.algo} ({args.action_mode} mode, faults {args.faults}) for "
@@ -791,6 +794,13 @@ def main(argv: Sequence[str] | None = None) -> int:
         default=None,
         help="override the YAML's hyper-parameters (RL Zoo's -params), e.g. learning_rate:1e-4 "
         "policy_kwargs:'dict(net_arch=dict(pi=[], vf=[64, 64]))'",
+    )
+    t.add_argument(
+        "--threads",
+        type=int,
+        default=None,
+        help="torch's threads for the learner (default 1, or OMP_NUM_THREADS: two threads beside a busy "
+        "core ran 5x slower than one, docs/performance.md)",
     )
     t.add_argument("--no-progress", action="store_true", help="no progress bar")
     w = sub.add_parser(

@@ -369,6 +369,7 @@ def train(
     progress: bool = True,
     verbose: int = 0,
     command: str | None = None,
+    threads: int | None = None,
 ) -> TrainResult:
     """Train ``algo`` on the benchmark env of ``action_mode`` and save it under ``out``.
 
@@ -383,6 +384,8 @@ def train(
         env_kwargs, hyperparams: overrides of the env's and the YAML's settings.
         eval_cars, eval_freq: the evaluation callback's held-out cars, and its period in env steps
             (default ``timesteps / 10``).
+        threads: torch's threads for the learner (default :func:`learner_threads`: 1, or
+            ``OMP_NUM_THREADS``).
     """
     from stable_baselines3.common.callbacks import CallbackList, CheckpointCallback, EvalCallback
     from stable_baselines3.common.vec_env import VecMonitor, VecNormalize
@@ -393,6 +396,7 @@ def train(
         raise ValueError(f"faults = {faults!r}: expected 'none' or 'curriculum'")
     if seed < 0:
         raise ValueError(f"seed = {seed}: expected an integer >= 0")
+    torch_threads, threads_reason = learner_threads(threads)
     env_id = env_id_for(action_mode)
     hp = {**load_hyperparams(algo, env_id, conf), **(hyperparams or {})}
     total = int(timesteps if timesteps is not None else hp.get("n_timesteps", 100_000))
@@ -477,6 +481,9 @@ def train(
         callbacks.append(FaultCurriculumCallback(LinearSchedule(0.0, 1.0, steps=max(total // 3, 1))))
     if progress:
         callbacks.append(_progress_callback(planned, callbacks[0]))
+    import torch
+
+    torch.set_num_threads(torch_threads)
     start = time.perf_counter()
     model.learn(total_timesteps=total, callback=CallbackList(callbacks), progress_bar=False,
                 tb_log_name=f"{algo}-{action_mode}-{faults}-s{seed}")  # fmt: skip
@@ -518,6 +525,8 @@ def train(
         "env_time_share": round(timed.env_seconds / wall, 4) if wall > 0 else math.nan,
         "command": command or " ".join(sys.argv),
         "machine": f"{platform.machine()}, {_cores()} cores",
+        "torch_threads": torch_threads,
+        "torch_threads_from": threads_reason,
         "versions": _versions(),
     }
     (out / "meta.json").write_text(json.dumps(meta, indent=2, default=str) + "\n")
@@ -586,6 +595,27 @@ def _progress_callback(total: int, evaluation: Any) -> Any:
             self.bar.close()
 
     return Progress()
+
+
+def learner_threads(requested: int | None = None) -> tuple[int, str]:
+    """torch's thread count for a training run and where it came from: ``requested`` if given,
+    else ``OMP_NUM_THREADS`` if set, else 1.
+
+    One thread by default, measured (docs/performance.md, "Training threads"): on a 2-core
+    machine two threads were up to 1.3 × faster than one when the machine was quiet and 5 ×
+    slower beside one busy core (their OpenMP workers wait on each other), while one thread
+    beside a busy core ran as fast as quiet. Raises ValueError unless ``requested`` is an
+    integer >= 1."""
+    import os
+
+    if requested is not None:
+        if isinstance(requested, bool) or not isinstance(requested, (int, np.integer)) or requested < 1:
+            raise ValueError(f"threads = {requested!r}: expected an integer >= 1 (torch's threads)")
+        return int(requested), "as asked"
+    env = os.environ.get("OMP_NUM_THREADS", "").strip()
+    if env.isdigit() and int(env) >= 1:
+        return int(env), "from OMP_NUM_THREADS"
+    return 1, "the default, one per run"
 
 
 def _cores() -> int:

@@ -21,7 +21,7 @@ from halfcar_gym._registration import BENCHMARK_ENV_ID
 pytest.importorskip("stable_baselines3")
 yaml = pytest.importorskip("yaml")
 
-from halfcar_gym.training import train  # noqa: E402
+from halfcar_gym.training import learner_threads, train  # noqa: E402
 
 ZOO_ENV = BENCHMARK_ENV_ID.replace("/", "-")  # RL Zoo's folder and file name of the env id
 ZOO_DATA = Path(__file__).parent / "data" / "rl_zoo3-run"
@@ -42,6 +42,21 @@ def test_training_record_says_what_was_asked_and_what_ran(run):
     assert meta["timesteps_requested"] == 100 and meta["hyperparams"]["n_timesteps"] == 100
     assert meta["timesteps"] == 128
     assert meta["tensorboard_log"] == str(run / "tb") and (run / "tb").is_dir()
+    assert (meta["torch_threads"], meta["torch_threads_from"]) == learner_threads()
+
+
+def test_the_learner_takes_one_thread_unless_told(monkeypatch):
+    monkeypatch.delenv("OMP_NUM_THREADS", raising=False)
+    assert learner_threads() == (1, "the default, one per run")
+    assert learner_threads(3) == (3, "as asked")
+    monkeypatch.setenv("OMP_NUM_THREADS", "2")
+    assert learner_threads() == (2, "from OMP_NUM_THREADS")
+    assert learner_threads(1) == (1, "as asked")
+    monkeypatch.setenv("OMP_NUM_THREADS", "lots")
+    assert learner_threads() == (1, "the default, one per run")
+    for bad in (0, -2, 1.5, True, "2"):
+        with pytest.raises(ValueError, match="threads"):
+            learner_threads(bad)
 
 
 def test_progress_bar_counts_to_the_steps_that_run(tmp_path, capsys):

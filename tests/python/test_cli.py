@@ -116,6 +116,7 @@ def test_train_help_and_bad_algo(capsys):
         "--conf",
         "--params",
         "--no-progress",
+        "--threads",
         "{ppo,ppo_lstm,sac,td3,tqc}",
     ]:
         assert flag in text, flag
@@ -129,6 +130,9 @@ def test_train_help_and_bad_algo(capsys):
     assert e.value.code == 2 and "--timesteps 0" in capsys.readouterr().err
     with pytest.raises(SystemExit, match="KEY:VALUE"):
         cli.main(["train", "--algo", "sac", "--params", "learning_rate"])
+    assert cli.main(["train", "--algo", "ppo", "--threads", "0"]) == 2
+    err = capsys.readouterr().err
+    assert "threads = 0: expected an integer >= 1" in err and "Traceback" not in err
 
 
 def test_train_calls_training(monkeypatch, tmp_path, capsys):
