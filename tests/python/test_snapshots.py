@@ -235,3 +235,25 @@ def test_random_bytes_never_crash_the_loader():
         restored.reset(0)  # a snapshot that loads is a working core
         obs = restored.step(np.zeros((2, 2)))[0]
         assert obs.shape == (2, restored.obs_dim)
+
+
+def test_set_state_with_another_sampler_reports_and_draws_the_snapshots():
+    """A snapshot carries the fault sampler and the domain randomisation the cars draw from at
+    their resets: after ``set_state`` the env reports the snapshot's (not its own) and draws as
+    the snapshot's env does, reset for reset."""
+    made = {
+        "faults": hg.FaultSampler(severity=0.5),
+        "randomisation": hg.DomainRandomisation(mass=0.2),
+    }
+    source = gym.make(ENV_ID, **made)
+    target = gym.make(ENV_ID, faults=hg.FaultSampler(severity=1.0, kinds=["dead"]))
+    source.reset(seed=1)
+    target.reset(seed=2)
+    target.unwrapped.set_state(source.unwrapped.get_state())
+    assert repr(target.unwrapped.fault_sampler) == repr(made["faults"])
+    assert target.unwrapped.fault_severity == 0.5
+    assert repr(target.unwrapped.randomisation) == repr(made["randomisation"])
+    for seed in (100, 101, 102):
+        _, a = source.reset(seed=seed)
+        _, b = target.reset(seed=seed)
+        _same_info(a, b)
