@@ -24,11 +24,11 @@ import numpy as np
 import halfcar_gym as hg
 from halfcar_gym import _registration
 from halfcar_gym import evaluate as ev
-from halfcar_gym import gain_constants as gc
-from halfcar_gym import gain_search as gs
 from halfcar_gym import scenarios as _scenarios
 from halfcar_gym.agents import load as load_agent
 from halfcar_gym.benchmark.entries import GAIN_CONTROLLERS
+from halfcar_gym.gain_scheduling import constants as gc
+from halfcar_gym.gain_scheduling import search as gs
 from halfcar_gym.policies import ConstantGainPolicy, RbfGainScheduler, ReferencePolicy
 
 SUITES = ("paper-healthy", "paper-fault", "random-faults")
@@ -87,7 +87,7 @@ def main() -> None:
         "--search",
         action="store_true",
         help="also the schedule of each action set searched by CMA-ES on the training seeds "
-        "(halfcar_gym.gain_search; ~10 min per action set on 2 cores)",
+        "(halfcar_gym.gain_scheduling.search; ~10 min per action set on 2 cores)",
     )
     ap.add_argument("--generations", type=int, default=30, help="CMA-ES generations of --search")
     args = ap.parse_args()

@@ -2,7 +2,7 @@
 and force mode, on the same roads.
 
 For each action set (``gains``, ``gains_damper``) and each road (``--seeds``, 5 s) of the paper's
-healthy and faulty scenarios, :func:`halfcar_gym.gain_open_loop.open_loop_bound` searches the
+healthy and faulty scenarios, :func:`halfcar_gym.gain_scheduling.open_loop.open_loop_bound` searches the
 episode's block-constant action sequence by CMA-ES from the train-chosen constant: non-causal, the
 road and the fault known in advance, so no scheduler of that action set can do better on that
 road. Cells: mean over roads of cost / passive cost of the same road ± the 95 % t interval;
@@ -23,10 +23,10 @@ import numpy as np
 
 from halfcar_gym import _registration
 from halfcar_gym import evaluate as ev
-from halfcar_gym import gain_constants as gc
 from halfcar_gym import scenarios as _scenarios
 from halfcar_gym.benchmark.entries import GAIN_CONTROLLERS
-from halfcar_gym.gain_open_loop import open_loop_bound
+from halfcar_gym.gain_scheduling import constants as gc
+from halfcar_gym.gain_scheduling.open_loop import open_loop_bound
 from halfcar_gym.policies import RbfGainScheduler, ReferencePolicy
 
 SUITES = ("paper-healthy", "paper-fault")

@@ -1,4 +1,4 @@
-"""The open-loop bound of gain scheduling (halfcar_gym.gain_open_loop): a block-constant action
+"""The open-loop bound of gain scheduling (halfcar_gym.gain_scheduling.open_loop): a block-constant action
 sequence per episode, searched by CMA-ES."""
 
 from dataclasses import replace
@@ -7,10 +7,10 @@ import numpy as np
 import pytest
 
 from halfcar_gym import evaluate as ev
-from halfcar_gym import gain_constants as gc
 from halfcar_gym import scenarios
-from halfcar_gym.gain_constants import _SequenceTable
-from halfcar_gym.gain_open_loop import open_loop_bound
+from halfcar_gym.gain_scheduling import constants as gc
+from halfcar_gym.gain_scheduling.constants import _SequenceTable
+from halfcar_gym.gain_scheduling.open_loop import open_loop_bound
 from halfcar_gym.policies import ConstantGainPolicy
 
 ENV_ID = "halfcar_gym/HalfCarGainBench-v0"

@@ -8,7 +8,7 @@ import pytest
 from gymnasium.utils.env_checker import check_env
 
 import halfcar_gym as hg
-from halfcar_gym import gain_constants as gc
+from halfcar_gym.gain_scheduling import constants as gc
 from halfcar_gym.policies import ConstantGainPolicy, RbfGainScheduler
 
 ENV_ID = "halfcar_gym/HalfCarGainBench-v0"

@@ -1,5 +1,5 @@
 """The searched gain schedule: FeatureGainSchedule (a causal state-feedback law of gain mode) and
-its CMA-ES search (halfcar_gym.gain_search)."""
+its CMA-ES search (halfcar_gym.gain_scheduling.search)."""
 
 from dataclasses import replace
 
@@ -8,9 +8,9 @@ import numpy as np
 import pytest
 
 from halfcar_gym import evaluate as ev
-from halfcar_gym import gain_constants as gc
-from halfcar_gym import gain_search as gs
 from halfcar_gym import scenarios
+from halfcar_gym.gain_scheduling import constants as gc
+from halfcar_gym.gain_scheduling import search as gs
 from halfcar_gym.policies import ConstantGainPolicy, FeatureGainSchedule
 
 ENV_ID = "halfcar_gym/HalfCarGainBench-v0"

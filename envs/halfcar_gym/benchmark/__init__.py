@@ -41,7 +41,7 @@ Policies (labels):
   coordinate search on a G-level grid per action (``const_gain_grid_size``, default 5) over the
   scenarios of every suite being run, with their faults, on the tuning seeds 900..903 (disjoint
   from the suites' seeds, 5 s runs), minimising the mean over suites of cost / passive
-  (:mod:`halfcar_gym.gain_constants`); cached in ``DIR/const_gain_choice.json``;
+  (:mod:`halfcar_gym.gain_scheduling.constants`); cached in ``DIR/const_gain_choice.json``;
 * every shipped agent (:func:`halfcar_gym.agents.list`), each in its own env
   (``agent.env_kwargs``: action mode, observation, preview, ...; the scenario and the benchmark's
   reward on top) and only at its own control period (reported as "not run" at the others).

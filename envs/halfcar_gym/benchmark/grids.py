@@ -13,9 +13,9 @@ from typing import Any
 import numpy as np
 
 from .. import evaluate as ev
-from .. import gain_constants
 from .. import scenarios as _scenarios
 from .._core import INDICATORS
+from ..gain_scheduling import constants as gain_constants
 from ..policies import SkyhookPolicy
 from ..scenarios import Scenario
 from .entries import _COST, env_id_of
@@ -58,8 +58,8 @@ def const_gain_choice(
 ) -> dict[str, Any]:
     """The constant gain-mode action of ``schedule`` (``"gains"`` or ``"gains_damper"``) chosen
     on ``seeds`` (disjoint from the suites' own) across every suite of ``suites`` with its faults,
-    by :func:`halfcar_gym.gain_constants.train_chosen_constant` (``levels`` per action, ``duration``
-    s per run): ``{"best": [...], "score": ..., "per_suite": {...}, "key": {...}, "evaluated":
+    by :func:`halfcar_gym.gain_scheduling.constants.train_chosen_constant` (``levels`` per action,
+    ``duration`` s per run): ``{"best": [...], "score": ..., "per_suite": {...}, "key": {...}, "evaluated":
     [...], "cached": bool}``. ``cache``: a JSON file read if it holds this exact setting, else
     (re)written."""
     if levels < 2:

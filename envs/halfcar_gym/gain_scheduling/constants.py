@@ -25,11 +25,11 @@ from typing import Any
 
 import numpy as np
 
-from . import _registration
-from . import evaluate as ev
-from . import scenarios as _scenarios
-from .policies import ReferencePolicy
-from .scenarios import Scenario
+from .. import _registration
+from .. import evaluate as ev
+from .. import scenarios as _scenarios
+from ..policies import ReferencePolicy
+from ..scenarios import Scenario
 
 #: Grid values per action.
 LEVELS = 5

@@ -1,14 +1,15 @@
 """A searched, non-learned gain schedule: the causal state-feedback law
 :class:`~halfcar_gym.policies.FeatureGainSchedule` with its weights found by CMA-ES.
 
-Between the train-chosen constant (:mod:`halfcar_gym.gain_constants`) and a learned scheduler
-sits a schedule of a few parameters searched directly on the objective: the gain action as a
-clipped linear function of the sliding surfaces' magnitudes, their reaching products ``S·Ṡ``
-(what the RBF scheduler adapts on) and the body rates. :func:`search_schedule` starts CMA-ES
-(the ``cma`` package, the ``bench`` extra) at the train-chosen constant of the same action set
-(the bias column; every feature weight 0) and minimises the same score: the mean over suites of
-mean cost / mean passive cost on the training seeds (:data:`~halfcar_gym.gain_constants.TRAINING_SEEDS`,
-disjoint from every suite), every suite's scenarios with their faults. Every candidate of one
+Between the train-chosen constant (:mod:`halfcar_gym.gain_scheduling.constants`) and a learned
+scheduler sits a schedule of a few parameters searched directly on the objective: the gain
+action as a clipped linear function of the sliding surfaces' magnitudes, their reaching products
+``S·Ṡ`` (what the RBF scheduler adapts on) and the body rates. :func:`search_schedule` starts
+CMA-ES (the ``cma`` package, the ``bench`` extra) at the train-chosen constant of the same action
+set (the bias column; every feature weight 0) and minimises the same score: the mean over suites
+of mean cost / mean passive cost on the training seeds
+(:data:`~halfcar_gym.gain_scheduling.constants.TRAINING_SEEDS`, disjoint from every suite), every
+suite's scenarios with their faults. Every candidate of one
 generation runs as the cars of one vector env per scenario, in lock step.
 """
 
@@ -20,10 +21,10 @@ from typing import Any
 
 import numpy as np
 
-from . import _registration
-from . import evaluate as ev
-from . import gain_constants as gc
-from .policies import ConstantGainPolicy, FeatureGainSchedule
+from .. import _registration
+from .. import evaluate as ev
+from ..policies import ConstantGainPolicy, FeatureGainSchedule
+from . import constants as gc
 
 
 class _Population:
@@ -108,7 +109,7 @@ def search_schedule(
     seed: int = 0,
 ) -> ScheduleSearch:
     """CMA-ES over the weights of :class:`FeatureGainSchedule` for ``schedule``, starting at the
-    constant ``start`` (default: :func:`~halfcar_gym.gain_constants.train_chosen_constant` of the
+    constant ``start`` (default: :func:`~halfcar_gym.gain_scheduling.constants.train_chosen_constant` of the
     same action set) and scored like it (see the module docs). ``duration``: s per run (default
     5, the search's budget; ``None``: the scenarios' own). Needs ``cma`` (the ``bench`` extra)."""
     try:

@@ -20,10 +20,10 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
-from . import _registration
-from . import evaluate as ev
-from . import gain_constants as gc
-from .scenarios import Scenario
+from .. import _registration
+from .. import evaluate as ev
+from ..scenarios import Scenario
+from . import constants as gc
 
 
 @dataclass
