@@ -587,14 +587,8 @@ def _yaml_steps() -> str:
         return "see halfcar-gym hyperparams"
 
 
-def main(argv: Sequence[str] | None = None) -> int:
-    from . import __version__
-
-    ap = argparse.ArgumentParser(
-        prog="halfcar-gym", description=DESCRIPTION, epilog=EPILOG, formatter_class=_TopHelpFormatter
-    )
-    ap.add_argument("--version", action="version", version=f"halfcar-gym {__version__}")
-    sub = ap.add_subparsers(dest="cmd", required=True, metavar="COMMAND")
+def _add_paper_parser(sub: Any) -> None:
+    """The ``paper`` command's arguments."""
     p = sub.add_parser(
         "paper",
         help="reproduce the paper's Tables 2 and 3 and Figs. 6-19",
@@ -624,6 +618,10 @@ def main(argv: Sequence[str] | None = None) -> int:
     p.add_argument("--no-figures", action="store_true", help="tables only")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     add_executor_args(p)
+
+
+def _add_evaluate_parser(sub: Any) -> None:
+    """The ``evaluate`` command's arguments."""
     e = sub.add_parser(
         "evaluate",
         help="controllers and agents on one scenario suite: a mean ± 95 %% CI table",
@@ -645,6 +643,10 @@ def main(argv: Sequence[str] | None = None) -> int:
         "--control-period", type=float, default=0.01, help="s between controller calls (the benchmark's)"
     )
     e.add_argument("--csv", default=None, help="also write the tidy rows to this CSV file")
+
+
+def _add_benchmark_parser(sub: Any) -> None:
+    """The ``benchmark`` command's arguments."""
     b = sub.add_parser(
         "benchmark",
         help="every controller, baseline and shipped agent on the same cars: tables, CSV, figures",
@@ -696,6 +698,10 @@ def main(argv: Sequence[str] | None = None) -> int:
     b.add_argument("--no-figures", action="store_true", help="tables and CSV only")
     b.add_argument("--no-progress", action="store_true", help="no progress bar")
     add_executor_args(b)
+
+
+def _add_train_parser(sub: Any) -> None:
+    """The ``train`` command's arguments."""
     t = sub.add_parser(
         "train",
         help="train a stable-baselines3 agent on the benchmark env (needs the rl extra)",
@@ -803,6 +809,10 @@ def main(argv: Sequence[str] | None = None) -> int:
         "core ran 5x slower than one, docs/performance.md)",
     )
     t.add_argument("--no-progress", action="store_true", help="no progress bar")
+
+
+def _add_sweep_parser(sub: Any) -> None:
+    """The ``sweep`` command's arguments."""
     w = sub.add_parser(
         "sweep",
         help="a Ray Tune sweep: algorithm x action mode x curriculum x seed, scored by the benchmark",
@@ -822,6 +832,10 @@ def main(argv: Sequence[str] | None = None) -> int:
     w.add_argument("--full-benchmark", action="store_true", help="the full benchmark afterwards, not --quick")
     w.add_argument("--no-benchmark", action="store_true", help="skip the benchmark of the trained agents")
     add_executor_args(w, executor=False)
+
+
+def _add_fdi_parser(sub: Any) -> None:
+    """The ``fdi`` command's arguments."""
     f = sub.add_parser(
         "fdi",
         help="score a fault detector on the fault-diagnosis task (fdi.json, fdi.md, fdi_delay.png)",
@@ -851,6 +865,10 @@ def main(argv: Sequence[str] | None = None) -> int:
     f.add_argument("--healthy-cars", type=int, default=None, help="healthy cars (default 60, quick 8)")
     f.add_argument("--seed", type=int, default=770_000, help="first car seed (cars take consecutive seeds)")
     f.add_argument("--no-progress", action="store_true", help="no progress lines on stderr")
+
+
+def _add_hyperparams_parser(sub: Any) -> None:
+    """The ``hyperparams`` command's arguments."""
     h = sub.add_parser(
         "hyperparams",
         help="where the shipped RL Zoo hyper-parameter files are (for python -m rl_zoo3.train -conf)",
@@ -867,6 +885,23 @@ def main(argv: Sequence[str] | None = None) -> int:
     h.add_argument(
         "--write", default=None, metavar="DIR", help="copy the file(s) into DIR and print their paths"
     )
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    from . import __version__
+
+    ap = argparse.ArgumentParser(
+        prog="halfcar-gym", description=DESCRIPTION, epilog=EPILOG, formatter_class=_TopHelpFormatter
+    )
+    ap.add_argument("--version", action="version", version=f"halfcar-gym {__version__}")
+    sub = ap.add_subparsers(dest="cmd", required=True, metavar="COMMAND")
+    _add_paper_parser(sub)
+    _add_evaluate_parser(sub)
+    _add_benchmark_parser(sub)
+    _add_train_parser(sub)
+    _add_sweep_parser(sub)
+    _add_fdi_parser(sub)
+    _add_hyperparams_parser(sub)
     args = ap.parse_args(argv)
     if getattr(args, "seeds", None) is not None and args.seeds < 1:
         ap.error(f"--seeds {args.seeds}: expected >= 1")
