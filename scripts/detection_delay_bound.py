@@ -14,33 +14,35 @@ from __future__ import annotations
 
 import argparse
 
-import gymnasium as gym
 import numpy as np
-from fault_tolerance_table import SEED, cases, run
+from fault_tolerance_table import cases, run
 
 import halfcar_gym as hg
-from halfcar_gym._registration import BENCHMARK_ENV_ID
 
 ONSET_S = 1.0
 PERIOD_S = 0.01
-STEPS = 500
+
+
+class ToldLate:
+    """``lqg`` until ``delay_s`` after the onset, then ``lqr_fault_aware`` (both predict every
+    step, so the switch hands over a warm controller)."""
+
+    def __init__(self, env, delay_s: float):
+        self.sensors = hg.ReferencePolicy(env, "lqg")
+        self.told = hg.ReferencePolicy(env, "lqr_fault_aware")
+        self.delay_s, self.step = delay_s, 0
+
+    def predict(self, obs):
+        a_sensors, _ = self.sensors.predict(obs)
+        a_told, _ = self.told.predict(obs)
+        late = self.step * PERIOD_S >= ONSET_S + self.delay_s - 1e-9
+        self.step += 1
+        return (a_told if late else a_sensors), None
 
 
 def told_late(fault: object, cars: int, delay_s: float) -> np.ndarray:
     """Mean cost per step of ``lqg`` handing over to the told optimum ``delay_s`` after the onset."""
-    kw = {"action_mode": "force", "max_episode_steps": STEPS, "faults": fault}
-    env = gym.make_vec(BENCHMARK_ENV_ID, num_envs=cars, vectorization_mode="vector_entry_point", **kw)
-    obs, _ = env.reset(seed=SEED)
-    sensors, told = hg.ReferencePolicy(env, "lqg"), hg.ReferencePolicy(env, "lqr_fault_aware")
-    cost = np.zeros(cars)
-    for k in range(STEPS):
-        a_sensors, _ = sensors.predict(obs)
-        a_told, _ = told.predict(obs)
-        late = k * PERIOD_S >= ONSET_S + delay_s - 1e-9
-        obs, reward, *_ = env.step(a_told if late else a_sensors)
-        cost -= reward
-    env.close()
-    return cost / STEPS
+    return run(f"told {delay_s:g} s late", fault, cars, make_policy=lambda env: ToldLate(env, delay_s))
 
 
 def main() -> None:

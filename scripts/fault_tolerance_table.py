@@ -55,9 +55,11 @@ def _agent(spec: str):
     return agents.load(spec)
 
 
-def run(name: str, fault: object, cars: int, agent=None, clip: float | None = None) -> np.ndarray:
-    """Mean cost per step of each of ``cars`` cars under ``name`` (a reference, or ``agent``);
-    ``clip``: the actions clipped to ±clip."""
+def run(
+    name: str, fault: object, cars: int, agent=None, clip: float | None = None, make_policy=None
+) -> np.ndarray:
+    """Mean cost per step of each of ``cars`` cars under ``name`` (a reference, or ``agent``, or
+    in force mode the policy ``make_policy(env)`` builds); ``clip``: the actions clipped to ±clip."""
     if agent is not None:
         kw = {k: v for k, v in agent.env_kwargs.items() if k not in ("faults", "reward_weights")}
     elif name in GAIN_POLICIES:
@@ -72,6 +74,8 @@ def run(name: str, fault: object, cars: int, agent=None, clip: float | None = No
     obs, _ = env.reset(seed=SEED)
     if agent is not None:
         policy = agent
+    elif make_policy is not None:
+        policy = make_policy(env)
     elif name == "rbf_gain":
         policy = hg.RbfGainScheduler(env)
     else:

@@ -408,7 +408,6 @@ def fdi_cmd(args: argparse.Namespace) -> int:
     from .fdi import reference, report
 
     t0 = time.perf_counter()
-    out = _check_out_dir(args.out)
     kinds = _csv_list(args.kinds)
     unknown = [k for k in kinds if k not in reference.TASK_KINDS]
     if not kinds or unknown:
@@ -422,14 +421,13 @@ def fdi_cmd(args: argparse.Namespace) -> int:
         raise ValueError(f"--seed {args.seed}: expected an integer in [0, 2**63 - 10**6)")
     detector = report.load_detector(args.detector)
     base = reference.QUICK if args.quick else reference.TaskSetting()
-    setting = reference.TaskSetting(
+    setting = replace(
+        base,
         fault_cars=args.cars if args.cars is not None else base.fault_cars,
-        fault_duration_s=base.fault_duration_s,
-        onset_s=base.onset_s,
         healthy_cars=args.healthy_cars if args.healthy_cars is not None else base.healthy_cars,
-        healthy_duration_s=base.healthy_duration_s,
         seed=args.seed,
     )
+    out = _check_out_dir(args.out)
     say = None if args.no_progress else (lambda what: print(f"fdi: {what}", file=sys.stderr, flush=True))
     episodes = reference.task_episodes(detector, setting, kinds, progress=say)
     result = fdi.score(episodes)

@@ -333,16 +333,25 @@ def _get(m: Mapping[str, Any], key: str, where: str) -> Any:
     return m[key]
 
 
-def _floats(m: Mapping[str, Any], key: str, where: str, shape: tuple[int, ...], shape_s: str) -> np.ndarray:
+def _array(
+    m: Mapping[str, Any], key: str, where: str, shape: tuple[int, ...], shape_s: str, dtypes: str, must: str
+) -> np.ndarray:
+    """``m[key]`` as an array of a dtype kind in ``dtypes`` and of ``shape``; ``must`` says what
+    it must hold when the dtype is wrong."""
     raw = _get(m, key, where)
     try:
         a = np.asarray(raw)
     except (TypeError, ValueError) as e:
         raise ValueError(f"{where}[{key!r}]: not an array of numbers ({e})") from None
-    if a.dtype.kind not in "biuf":
-        raise ValueError(f"{where}[{key!r}]: must hold real numbers, got dtype {a.dtype}")
+    if a.dtype.kind not in dtypes:
+        raise ValueError(f"{where}[{key!r}]: {must}, got dtype {a.dtype}")
     if a.shape != shape:
         raise ValueError(f"{where}[{key!r}]: expected shape {shape_s} = {shape}, got {a.shape}")
+    return a
+
+
+def _floats(m: Mapping[str, Any], key: str, where: str, shape: tuple[int, ...], shape_s: str) -> np.ndarray:
+    a = _array(m, key, where, shape, shape_s, "biuf", "must hold real numbers")
     a = a.astype(np.float64, copy=False)
     if not np.isfinite(a).all():
         raise ValueError(f"{where}[{key!r}]: contains NaN or inf (must be finite)")
@@ -350,12 +359,7 @@ def _floats(m: Mapping[str, Any], key: str, where: str, shape: tuple[int, ...], 
 
 
 def _codes(m: Mapping[str, Any], key: str, where: str, shape: tuple[int, ...], shape_s: str) -> np.ndarray:
-    raw = _get(m, key, where)
-    a = np.asarray(raw)
-    if a.dtype.kind not in "iuf":
-        raise ValueError(f"{where}[{key!r}]: must hold integer kind codes 0..{_K - 1}, got dtype {a.dtype}")
-    if a.shape != shape:
-        raise ValueError(f"{where}[{key!r}]: expected shape {shape_s} = {shape}, got {a.shape}")
+    a = _array(m, key, where, shape, shape_s, "iuf", f"must hold integer kind codes 0..{_K - 1}")
     if a.dtype.kind == "f":
         if not np.isfinite(a).all():
             raise ValueError(f"{where}[{key!r}]: contains NaN or inf (must be integer kind codes)")
@@ -371,12 +375,7 @@ def _codes(m: Mapping[str, Any], key: str, where: str, shape: tuple[int, ...], s
 
 
 def _flags(m: Mapping[str, Any], key: str, where: str, shape: tuple[int, ...], shape_s: str) -> np.ndarray:
-    raw = _get(m, key, where)
-    a = np.asarray(raw)
-    if a.dtype.kind not in "biu":
-        raise ValueError(f"{where}[{key!r}]: must be bool (or 0/1 integers), got dtype {a.dtype}")
-    if a.shape != shape:
-        raise ValueError(f"{where}[{key!r}]: expected shape {shape_s} = {shape}, got {a.shape}")
+    a = _array(m, key, where, shape, shape_s, "biu", "must be bool (or 0/1 integers)")
     if a.dtype.kind != "b":
         if ((a != 0) & (a != 1)).any():
             raise ValueError(
