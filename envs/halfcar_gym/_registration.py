@@ -5,13 +5,25 @@
 * ``halfcar_gym/HalfCarBench-v0`` and ``halfcar_gym/HalfCarGainBench-v0``: the benchmark setting
   in force and gain mode, :data:`BENCHMARK_KWARGS` (control every 10 ms, 5 s episodes, balanced
   reward); docs/api.md says why.
+* ``halfcar_gym/HalfCarRoughBench-v0``: the benchmark setting (force mode) on the rough-road
+  tier's training roads, :data:`ROUGH_CLASSES` at :data:`ROUGH_SPEED_KMH`, class and speed drawn
+  per car and episode (a :class:`~halfcar_gym.DomainRandomisation` of the road only).
 """
 
 import gymnasium
 
+from ._core import DomainRandomisation
+
 ENV_ID = "halfcar_gym/HalfCar-v0"
 BENCHMARK_ENV_ID = "halfcar_gym/HalfCarBench-v0"
 BENCHMARK_GAIN_ENV_ID = "halfcar_gym/HalfCarGainBench-v0"
+ROUGH_ENV_ID = "halfcar_gym/HalfCarRoughBench-v0"
+
+#: ISO 8608 classes the rough tier trains on: its own C-E and the nominal B (an agent for the
+#: rough tier must not trade the nominal road away).
+ROUGH_CLASSES = ("B", "C", "D", "E")
+#: Speed range of the rough tier, km/h (the ``rough-roads`` suite's speeds).
+ROUGH_SPEED_KMH = (40.0, 120.0)
 
 #: Reward weights of the benchmark: each term normalised by the passive car's RMS on ISO 8608
 #: class B at 60 km/h (body 0.62 m/s², pitch 0.25 rad/s², deflection 5 mm, tire load 830 N), then
@@ -38,6 +50,14 @@ BENCHMARK_KWARGS = {
     "terminate_on_travel": False,
 }
 
+
+def rough_road_sampler() -> DomainRandomisation:
+    """The rough tier's training roads: class uniform on :data:`ROUGH_CLASSES`, speed uniform on
+    :data:`ROUGH_SPEED_KMH`, per car and episode; the car's parameters unchanged."""
+    low, high = ROUGH_SPEED_KMH
+    return DomainRandomisation(list(ROUGH_CLASSES), (low / 3.6, high / 3.6))
+
+
 _ENTRY = "halfcar_gym.envs.half_car:HalfCarEnv"
 _VECTOR_ENTRY = "halfcar_gym.envs.vector:HalfCarVectorEnv"
 
@@ -50,6 +70,7 @@ for _id, _kwargs in (
     (ENV_ID, {}),
     (BENCHMARK_ENV_ID, {**BENCHMARK_KWARGS, "action_mode": "force"}),
     (BENCHMARK_GAIN_ENV_ID, {**BENCHMARK_KWARGS, "action_mode": "gain"}),
+    (ROUGH_ENV_ID, {**BENCHMARK_KWARGS, "action_mode": "force", "randomisation": rough_road_sampler()}),
 ):
     if _id not in gymnasium.registry:
         gymnasium.register(

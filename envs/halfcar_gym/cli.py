@@ -489,6 +489,7 @@ def train_cmd(args: argparse.Namespace, argv: Sequence[str] | None) -> int:
         args.action_mode,
         faults=args.faults,
         exclude_kinds=_csv_list(args.exclude_kinds or ""),
+        roads=args.roads,
         observe=args.observe,
         timesteps=args.timesteps,
         seed=args.seed,
@@ -503,7 +504,7 @@ def train_cmd(args: argparse.Namespace, argv: Sequence[str] | None) -> int:
         threads=args.threads,
     )
     print(
-        f"trained {args.algo} ({args.action_mode} mode, faults {args.faults}) for "
+        f"trained {args.algo} ({args.action_mode} mode, faults {args.faults}, {args.roads} roads) for "
         f"{result.meta.get('timesteps')} steps in {result.meta.get('wall_time_s')} s wall time; "
         f"wrote {result.out}/"
     )
@@ -722,6 +723,13 @@ def _add_train_parser(sub: Any) -> None:
     )
     t.add_argument(
         "--exclude-kinds", default="", help="comma-separated fault kinds the curriculum never draws"
+    )
+    t.add_argument(
+        "--roads",
+        default="nominal",
+        choices=("nominal", "rough"),
+        help="roads: the benchmark env's class B at 60 km/h, or the rough tier's (classes B-E at 40-120 "
+        "km/h drawn per episode, halfcar_gym/HalfCarRoughBench-v0; force mode)",
     )
     t.add_argument(
         "--observe",

@@ -20,6 +20,9 @@ env itself (``episode_start`` is accepted and not needed). Call ``predict`` once
 the observation the env just returned: asking twice before stepping returns the same actions.
 A car whose episode has just ended (its next step is an autoreset) gets zeros.
 
+:class:`~halfcar_gym.mpc.NonlinearMPC` (the ``mpc`` extra), the nonlinear model-predictive
+reference, is reachable here too (``halfcar_gym.policies.NonlinearMPC``).
+
 Two simple baselines read only the observation (no env needed, any number of cars):
 :class:`SkyhookPolicy` (force mode: skyhook dampers at the two body corners) and
 :class:`ConstantGainPolicy` (gain mode: the same switching gains all the time). Both carry
@@ -38,7 +41,16 @@ from ._core import default_params
 from .envs._engine import Engine
 from .envs.half_car import HalfCarEnv
 
-__all__ = ["ConstantGainPolicy", "RbfGainScheduler", "ReferencePolicy", "SkyhookPolicy"]
+__all__ = ["ConstantGainPolicy", "NonlinearMPC", "RbfGainScheduler", "ReferencePolicy", "SkyhookPolicy"]  # noqa: F822
+
+
+def __getattr__(name: str) -> Any:
+    # The nonlinear MPC needs CasADi (the mpc extra): imported when first asked for.
+    if name == "NonlinearMPC":
+        from .mpc import NonlinearMPC
+
+        return NonlinearMPC
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 
 def _engine_of(env: Any) -> tuple[Engine, bool]:

@@ -39,7 +39,8 @@ from typing import Any
 
 import numpy as np
 
-from ._core import FAULT_KIND_NAMES, FaultSampler
+from . import _registration
+from ._core import FAULT_KIND_NAMES, DomainRandomisation, FaultSampler
 
 __all__ = [
     "ALGOS",
@@ -96,11 +97,22 @@ def algorithm_class(algo: str) -> Any:
     return {"ppo": PPO, "sac": SAC, "td3": TD3}[algo]
 
 
-def env_id_for(action_mode: str) -> str:
-    """The registered benchmark env of an action mode (``halfcar_gym/HalfCarBench-v0`` or ``...Gain-v1``)."""
+#: Road settings a run trains on: the benchmark env's (class B at 60 km/h) or the rough tier's.
+ROAD_SETTINGS = ("nominal", "rough")
+
+
+def env_id_for(action_mode: str, roads: str = "nominal") -> str:
+    """The registered benchmark env of an action mode and road setting
+    (``halfcar_gym/HalfCarBench-v0``, ``...GainBench-v0`` or, rough, ``...RoughBench-v0``)."""
     if action_mode not in ("force", "gain"):
         raise ValueError(f"action_mode = {action_mode!r}: expected 'force' or 'gain'")
-    return "halfcar_gym/HalfCarBench-v0" if action_mode == "force" else "halfcar_gym/HalfCarGainBench-v0"
+    if roads not in ROAD_SETTINGS:
+        raise ValueError(f"roads = {roads!r}: expected one of {list(ROAD_SETTINGS)}")
+    if roads == "rough":
+        if action_mode != "force":
+            raise ValueError("roads = 'rough': only in action_mode 'force'")
+        return _registration.ROUGH_ENV_ID
+    return _registration.BENCHMARK_ENV_ID if action_mode == "force" else _registration.BENCHMARK_GAIN_ENV_ID
 
 
 def hyperparams_path(algo: str | None = None) -> Path:
@@ -205,16 +217,20 @@ def _normalize_kwargs(value: Any) -> dict[str, Any] | None:
 
 # ---- env kwargs that survive JSON (for meta.json and shipped agents) ------------------------------
 def env_kwargs_to_json(kwargs: Mapping[str, Any]) -> dict[str, Any]:
-    """``kwargs`` with a FaultSampler written as ``{"fault_sampler": {...}}``; other objects refused."""
+    """``kwargs`` with a FaultSampler written as ``{"fault_sampler": {...}}`` and a
+    DomainRandomisation as ``{"domain_randomisation": {...}}``; other objects refused."""
     out: dict[str, Any] = {}
     for k, v in kwargs.items():
         if isinstance(v, FaultSampler):
             out[k] = {"fault_sampler": v.to_dict()}
+        elif isinstance(v, DomainRandomisation):
+            out[k] = {"domain_randomisation": env_kwargs_to_json(v.to_dict())}
         elif v is None or isinstance(v, (bool, int, float, str, list, tuple, dict)):
             out[k] = list(v) if isinstance(v, tuple) else v
         else:
             raise ValueError(
-                f"env kwarg {k} = {v!r}: only numbers, strings, dicts and FaultSampler are saved"
+                f"env kwarg {k} = {v!r}: only numbers, strings, dicts, FaultSampler and "
+                "DomainRandomisation are saved"
             )
     return out
 
@@ -226,6 +242,10 @@ def env_kwargs_from_json(data: Mapping[str, Any]) -> dict[str, Any]:
         if isinstance(v, Mapping) and set(v) == {"fault_sampler"}:
             d = dict(v["fault_sampler"])
             out[k] = FaultSampler(d.pop("severity"), d.pop("kinds"), **{a: _tuple(b) for a, b in d.items()})
+        elif isinstance(v, Mapping) and set(v) == {"domain_randomisation"}:
+            d = dict(v["domain_randomisation"])
+            out[k] = DomainRandomisation(d.pop("road_classes"), _tuple(d.pop("speed_mps")),
+                                         **{a: _tuple(b) for a, b in d.items()})  # fmt: skip
         elif k == "k_max" and v is not None:
             out[k] = tuple(v)
         else:
@@ -354,6 +374,7 @@ def train(
     *,
     faults: str = "none",
     exclude_kinds: Sequence[str] = (),
+    roads: str = "nominal",
     observe: str = "state",
     observe_fault: bool | None = None,
     observe_force: bool | None = None,
@@ -376,6 +397,8 @@ def train(
     Args:
         faults: ``"none"`` (healthy) or ``"curriculum"`` (random faults, severity 0 → 1).
         exclude_kinds: fault kinds the curriculum never draws (held out).
+        roads: ``"nominal"`` (the benchmark env's class B at 60 km/h) or ``"rough"`` (the rough
+            tier's roads, ``halfcar_gym/HalfCarRoughBench-v0``: class and speed per episode).
         observe: the env's ``observe`` (``"state"`` privileged, ``"sensors"``).
         observe_fault: add the actuator effectiveness to the observation (default: with faults).
         observe_force: add the delivered actuator forces to the observation (default: with faults;
@@ -397,7 +420,7 @@ def train(
     if seed < 0:
         raise ValueError(f"seed = {seed}: expected an integer >= 0")
     torch_threads, threads_reason = learner_threads(threads)
-    env_id = env_id_for(action_mode)
+    env_id = env_id_for(action_mode, roads)
     hp = {**load_hyperparams(algo, env_id, conf), **(hyperparams or {})}
     total = int(timesteps if timesteps is not None else hp.get("n_timesteps", 100_000))
     if total < 1:
@@ -509,6 +532,7 @@ def train(
         "env_kwargs": env_kwargs_to_json({**spec_kw, **end_kw}),
         "action_mode": action_mode,
         "faults": faults,
+        "roads": roads,
         "exclude_kinds": list(exclude_kinds),
         # The settings this run used: n_timesteps is what was asked for (--timesteps or the YAML's).
         "hyperparams": {**hp, "n_timesteps": total},

@@ -242,6 +242,12 @@ impl Car {
         &self.state
     }
 
+    /// Forces `[front, rear]` (N) the healthy actuators deliver at the moment (before faults).
+    #[inline]
+    pub fn actuator_force(&self) -> [f64; 2] {
+        self.actuator.force()
+    }
+
     /// The parameters.
     pub fn params(&self) -> &Params {
         &self.params

@@ -32,7 +32,11 @@ pub(crate) fn params_from(overrides: Option<&Bound<'_, PyDict>>) -> PyResult<Par
 /// field name to value in SI units.
 #[pyfunction]
 pub(crate) fn default_params(py: Python<'_>) -> PyResult<Bound<'_, PyDict>> {
-    let p = Params::default();
+    params_to_dict(py, &Params::default())
+}
+
+/// `p` as a dict of field name to value in SI units (the keys of `default_params()`).
+pub(crate) fn params_to_dict<'py>(py: Python<'py>, p: &Params) -> PyResult<Bound<'py, PyDict>> {
     let out = PyDict::new(py);
     for name in NUMERIC_FIELDS {
         out.set_item(*name, p.get(name).map_err(to_py)?)?;

@@ -14,7 +14,7 @@ use pyo3::types::{PyBytes, PyDict};
 use super::controller::{config_from, gain_law_from, gain_mode_config_from};
 use super::fault::Fault;
 use super::fault_sampler::FaultSampler;
-use super::params::params_from;
+use super::params::{params_from, params_to_dict};
 use super::randomisation::DomainRandomisation;
 use super::simulate::{control_steps, AnyRoad};
 use super::to_py;
@@ -721,6 +721,41 @@ impl VecCore {
         out.set_item("effectiveness", column(2).into_pyarray(py))?;
         out.set_item("bias_n", column(3).into_pyarray(py))?;
         Ok(Some(out))
+    }
+
+    /// What a model-based controller with `lqr`'s information reads of car `index` (privileged):
+    /// a dict of `state` (the plant state, 8, SI units as in `info["state"]`), `actuator_force`
+    /// (N, 2: what the healthy actuators deliver now, before faults), `road` ([front, rear]
+    /// heights now, m), `front_history` (the front road's heights now and at each earlier plant
+    /// step, newest first, m: the `delay_steps + 2` the rear wheel will drive over), `delay_steps`
+    /// and `delay_frac` (the rear delay `(a+b)/v` in plant steps, whole and fraction: the rear
+    /// height is `(1 − frac) f[k − steps] + frac f[k − steps − 1]`), `rear_is_delayed_front`,
+    /// `speed_mps`, `dt` (plant step, s), `time` (s), `params` (the car's parameters, as
+    /// `default_params()`), `episode` (resets so far), `steps` (control periods this episode)
+    /// and `needs_reset` (the episode ended; the next step resets).
+    fn plant_view<'py>(&self, py: Python<'py>, index: i64) -> PyResult<Bound<'py, PyDict>> {
+        self.alive()?;
+        let env_car = &self.batch.cars()[self.index(index)?];
+        let car = env_car.car();
+        let road = car.road_state();
+        let (delay_steps, delay_frac) = road.rear_delay();
+        let history: Vec<f64> = (0..delay_steps + 2).map(|i| road.front_ago(i)).collect();
+        let out = PyDict::new(py);
+        out.set_item("state", car.state().to_vec().into_pyarray(py))?;
+        out.set_item("actuator_force", car.actuator_force().to_vec().into_pyarray(py))?;
+        out.set_item("road", road.heights().to_vec().into_pyarray(py))?;
+        out.set_item("front_history", history.into_pyarray(py))?;
+        out.set_item("delay_steps", delay_steps)?;
+        out.set_item("delay_frac", delay_frac)?;
+        out.set_item("rear_is_delayed_front", road.rear_is_delayed_front())?;
+        out.set_item("speed_mps", road.speed_mps())?;
+        out.set_item("dt", car.dt())?;
+        out.set_item("time", car.time())?;
+        out.set_item("params", params_to_dict(py, car.params())?)?;
+        out.set_item("episode", env_car.episode())?;
+        out.set_item("steps", env_car.steps())?;
+        out.set_item("needs_reset", env_car.needs_reset())?;
+        Ok(out)
     }
 
     /// Free the controllers of reference `id` (its id is not reused).

@@ -26,7 +26,11 @@ PRIVILEGED: tuple[str, ...] = (
     "lqr_independent_road",
     "fosmc_lqr_damper",
     "fosmc_lqr_fault_aware_damper",
+    "nmpc",
 )
+#: The nonlinear MPC reference (the mpc extra): opt-in, as it solves an optimisation per car and
+#: control period (about 20 ms each, docs/performance.md); only at the main control period.
+MODEL_PREDICTIVE: tuple[str, ...] = ("nmpc",)
 FORCE_POLICIES: tuple[str, ...] = (
     "passive",
     "skyhook",
@@ -89,6 +93,12 @@ def _rbf_gain(env: Any) -> RbfGainScheduler:
     return RbfGainScheduler(env)
 
 
+def _nmpc(env: Any) -> Any:
+    from ..mpc import NonlinearMPC
+
+    return NonlinearMPC(env)
+
+
 #: The benchmark's cost is the benchmark env's reward (``BENCHMARK_KWARGS["reward_weights"]``),
 #: whatever an agent was trained with.
 _COST = {"reward_weights": _registration.BENCHMARK_KWARGS.get("reward_weights")}
@@ -112,6 +122,9 @@ def baseline_entries(
         elif name in ("gasmc", "psftc"):
             ctrl, params = load_baseline(name)
             out.append(Entry(name, "force", _reference(ctrl, params), {**_COST, "action_mode": "force"}))
+        elif name == "nmpc":
+            period = _registration.BENCHMARK_KWARGS["control_period"]
+            out.append(Entry(name, "force", _nmpc, {**_COST, "action_mode": "force"}, period))
         elif name == "rbf_gain":
             out.append(Entry(name, "gain", _rbf_gain, {**_COST, "action_mode": "gain"}))
         elif name in GAIN_CONTROLLERS:
@@ -126,7 +139,7 @@ def baseline_entries(
         elif name in CONTROLLER_NAMES and name in FORCE_POLICIES:
             out.append(Entry(name, "force", _reference(name), {**_COST, "action_mode": "force"}))
         else:
-            raise ValueError(f"policy {name!r}: expected one of {list(DEFAULT_POLICIES)}")
+            raise ValueError(f"policy {name!r}: expected one of {[*DEFAULT_POLICIES, *MODEL_PREDICTIVE]}")
     return out
 
 

@@ -14,7 +14,7 @@ import numpy as np
 from .. import evaluate as ev
 from .entries import OPTIMUM, PRIVILEGED, REFERENCE, Entry
 from .stats import CSV_COLUMNS
-from .suites import SuiteRun
+from .suites import SuiteRun, fault_kind, road_of
 
 
 @dataclass
@@ -191,6 +191,29 @@ class BenchmarkResult:
             lines.append("| " + " | ".join(cells) + " |")
         return "\n".join(lines) + "\n"
 
+    def roads_markdown(self, period: float, suite: str) -> str:
+        """Healthy cost / passive per road (``mean ± CI``, paired on the same cars), a row per
+        policy; empty unless the suite drives several roads (the rough tier)."""
+        scs = [sc for sc in self._suite(suite).scenarios if road_of(sc) and fault_kind(sc) == "none"]
+        if len(scs) < 2:
+            return ""
+        head = ["policy", "mode", *(road_of(sc) for sc in scs)]
+        lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
+        for label in self.labels(period):
+            if (label, period) in self.not_run:
+                continue
+            cells = [label, self.entry(label).mode]
+            for sc in scs:
+                r = self.select(policy=label, metric="cost", period=period, suite=suite, scenario=sc.name)
+                if not r or math.isnan(r[0]["ratio_passive"]):
+                    cells.append("–")
+                    continue
+                x, half = r[0]["ratio_passive"], r[0]["ratio_passive_ci_half"]
+                cells.append(f"{x:.3f}" + ("" if math.isnan(half) else f" ± {half:.3f}"))
+            if any(c != "–" for c in cells[2:]):
+                lines.append("| " + " | ".join(cells) + " |")
+        return "\n".join(lines) + "\n"
+
     def _cell(
         self, label: str, metric: str, period: float, suite: str, scale: float, fault_kind: str = "*"
     ) -> str:
@@ -282,6 +305,9 @@ class BenchmarkResult:
                 kinds = self.kinds_markdown(p, s.name)
                 if kinds:
                     parts += [f"Episode cost by fault kind ({s.name}, {p * 1e3:g} ms):", "", kinds]
+                roads = self.roads_markdown(p, s.name)
+                if roads:
+                    parts += [f"Healthy cost / passive by road ({s.name}, {p * 1e3:g} ms):", "", roads]
         parts += ["## Notes", "", *self._notes()]
         return "\n".join(parts) + "\n"
 
@@ -346,6 +372,13 @@ def write(result: BenchmarkResult, out: str | Path, *, figures: bool = True) -> 
                 path = out / f"kinds_{s.name}_{_ms(p)}.md"
                 path.write_text(
                     f"Episode cost by fault kind. {result.header(p, s.name)}\n\n{kinds}", encoding="utf-8"
+                )
+                paths.append(path)
+            roads = result.roads_markdown(p, s.name)
+            if roads:
+                path = out / f"roads_{s.name}_{_ms(p)}.md"
+                path.write_text(
+                    f"Healthy cost / passive by road. {result.header(p, s.name)}\n\n{roads}", encoding="utf-8"
                 )
                 paths.append(path)
     (out / "summary.md").write_text(result.summary(), encoding="utf-8")

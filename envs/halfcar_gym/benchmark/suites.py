@@ -17,19 +17,30 @@ DEFAULT_SUITES: tuple[str, ...] = (
     "random-faults",
     "single-front",
     "single-rear",
+    "rough-roads",
 )
 #: Control periods, s; the first is the main one (printed, plotted).
 DEFAULT_PERIODS: tuple[float, ...] = (0.01, 0.002)
 QUICK_SEEDS: tuple[int, ...] = (0, 1, 2)
 QUICK_DURATION = 5.0
+#: The quick setting's speed on the rough tier's healthy roads, km/h.
+QUICK_SPEED_KMH = 100.0
 
-_KIND_RE = re.compile(r"^(?:random|front|rear)-\d+-([a-z_]+)$")
+_KIND_RE = re.compile(r"^(?:[A-H]-[0-9.]+kmh-)?(?:random|front|rear)-\d+-([a-z_]+)$")
+_ROAD_RE = re.compile(r"^([A-H])-([0-9.]+)kmh(?:-|$)")
+
+
+def road_of(sc: Scenario) -> str:
+    """The road of a scenario of a suite of several roads, from its name ``<class>-<speed>kmh...``
+    (the rough-road tier's), as ``"D 100 km/h"``; ``""`` for a suite's single road."""
+    m = _ROAD_RE.match(sc.name)
+    return f"{m.group(1)} {m.group(2)} km/h" if m else ""
 
 
 def fault_kind(sc: Scenario) -> str:
     """The fault kind of a scenario: from its name ``random-NN-<kind>`` (``front-NN-<kind>``,
-    ``rear-NN-<kind>`` in the single-actuator suites), else its faults (``none``,
-    one kind, or ``front+rear`` kinds)."""
+    ``rear-NN-<kind>`` in the single-actuator suites, ``<road>-random-NN-<kind>`` in the rough
+    tier), else its faults (``none``, one kind, or ``front+rear`` kinds)."""
     m = _KIND_RE.match(sc.name)
     if m:
         return m.group(1)
@@ -45,10 +56,15 @@ def _latest_onset(sc: Scenario) -> float:
 
 
 def quick_scenarios(scenarios: Sequence[Scenario]) -> list[Scenario]:
-    """One scenario per fault kind (the one whose latest onset is earliest), in suite order."""
-    best: dict[str, Scenario] = {}
+    """One scenario per fault kind (the one whose latest onset is earliest), in suite order; in a
+    suite of several roads (the rough tier) one healthy scenario per road at
+    :data:`QUICK_SPEED_KMH`."""
+    best: dict[tuple[str, str], Scenario] = {}
     for sc in scenarios:
-        k = fault_kind(sc)
+        road = road_of(sc)
+        if fault_kind(sc) == "none" and road and not road.endswith(f" {QUICK_SPEED_KMH:g} km/h"):
+            continue
+        k = (road if fault_kind(sc) == "none" else "", fault_kind(sc))
         if k not in best or _latest_onset(sc) < _latest_onset(best[k]):
             best[k] = sc
     keep = {id(s) for s in best.values()}

@@ -1,5 +1,6 @@
 """Scenario suites: named, versioned sets of evaluation scenarios shipped as TOML files beside
-this module (``paper-healthy``, ``paper-fault``, ``random-faults``).
+this module (``paper-healthy``, ``paper-fault``, ``random-faults``, ``single-front``,
+``single-rear``, ``rough-roads``).
 
     >>> from halfcar_gym import scenarios
     >>> scenarios.list()
@@ -34,7 +35,8 @@ File format (all times in s, speeds in m/s or km/h)::
     count = 24
     draw_seed = 1             # scenario k: FaultSampler(**fault_sampler, kinds=[kinds[k % K]])
     name = "random-{index:02d}-{kind}"   #    .draw(draw_seed, episode=k)
-    road = { ... }
+    road = { ... }            # or roads = [{ ... }, ...]: scenario k on roads[(k // K) % R]
+                              # (name field {road}: "D-100kmh" for class D at 100 km/h)
     [generate.fault_sampler]  # FaultSampler keywords (lists for the ranges)
 
 Malformed files raise ``ValueError`` naming the file and the line (TOML syntax) or the file, the
@@ -500,7 +502,9 @@ class _Parser:
         line = self._line_of("generate")
         if not isinstance(gen, dict):
             raise self.error("generate", "expected a table", line)
-        unknown = sorted(set(gen) - {"count", "draw_seed", "name", "road", "fault_sampler", "params"})
+        unknown = sorted(
+            set(gen) - {"count", "draw_seed", "name", "road", "roads", "fault_sampler", "params"}
+        )
         if unknown:
             raise self.error(f"generate.{unknown[0]}", "unknown key", line)
         count, draw_seed = gen.get("count"), gen.get("draw_seed")
@@ -515,7 +519,19 @@ class _Parser:
                 "generate.count", f"= {count!r}: expected an integer in [1, {MAX_GENERATED}]", line
             )
         pattern = gen.get("name", "generated-{index}")
-        road = self.road("generate.road", gen.get("road"), line)
+        if "roads" in gen:
+            if "road" in gen:
+                raise self.error("generate.roads", "give road or roads, not both", line)
+            tables = gen["roads"]
+            if not isinstance(tables, builtins.list) or not tables:
+                raise self.error("generate.roads", "expected a non-empty list of road tables", line)
+            roads = [self.road(f"generate.roads[{j}]", t, line) for j, t in enumerate(tables)]
+            labels = [road_label(t, j) for j, t in enumerate(tables)]
+        else:
+            roads, labels = (
+                [self.road("generate.road", gen.get("road"), line)],
+                [road_label(gen.get("road"), 0)],
+            )
         params = {**base_params, **self.params("generate.params", gen.get("params", {}), line)}
         sampler_kw = gen.get("fault_sampler", {})
         if not isinstance(sampler_kw, dict):
@@ -535,12 +551,28 @@ class _Parser:
             one = sampler.copy()
             one.kinds = [kinds[k % len(kinds)]]
             fault = one.draw(draw_seed, episode=k)
+            r = (k // len(kinds)) % len(roads)
             try:
-                name = pattern.format(index=k, kind=kinds[k % len(kinds)])
+                name = pattern.format(index=k, kind=kinds[k % len(kinds)], road=labels[r])
             except (KeyError, IndexError, ValueError) as e:
-                raise self.error("generate.name", f"= {pattern!r}: {e!r} (fields: index, kind)", line) from e
-            out.append(Scenario(name=name, road=road, fault=fault, params=params, **common))
+                raise self.error(
+                    "generate.name", f"= {pattern!r}: {e!r} (fields: index, kind, road)", line
+                ) from e
+            out.append(Scenario(name=name, road=roads[r], fault=fault, params=params, **common))
         return out
+
+
+def road_label(table: Any, index: int) -> str:
+    """A name for a road table: ``<class>-<speed>kmh`` for an ISO 8608 road given by class and
+    km/h (``D-100kmh``), else ``road<index>``."""
+    if (
+        isinstance(table, dict)
+        and table.get("kind") == "iso8608"
+        and "class" in table
+        and "speed_kmh" in table
+    ):
+        return f"{table['class']}-{float(table['speed_kmh']):g}kmh"
+    return f"road{index}"
 
 
 def evaluate(
