@@ -6,8 +6,8 @@ passive of the references, the nonlinear MPC and agents on held-out cars, per ro
 
 Every policy drives the same cars (seeds 880000 + i, never used in training) for ``--duration``
 s on each road of ``--roads`` (``<class>-<km/h>``); the benchmark env (10 ms control, benchmark
-reward), no termination at the bump stop. Writes ``--out`` (JSON of every car's cost) and prints
-Markdown.
+reward), no termination at the bump stop. Writes ``--out`` (JSON of every car's cost; an existing
+one on the same cars is added to, so agents can be run after the references) and prints Markdown.
 """
 
 from __future__ import annotations
@@ -52,14 +52,23 @@ def main() -> None:
     seeds = [SEED0 + i for i in range(args.cars)]
     costs: dict[str, dict[str, list[float]]] = {}
     walls: dict[str, float] = {}
+    out = Path(args.out)
+    if out.exists():  # add to an earlier run on the same cars (its policies are not rerun)
+        old = json.loads(out.read_text())
+        if old["seeds"] != seeds or old["duration"] != args.duration:
+            raise SystemExit(f"{out}: an earlier run on other cars or another duration; pick another --out")
+        costs, walls = old["costs"], old["wall_s"]
     for e in entries:
+        if e.label in costs and all(r in costs[e.label] for r in roads):
+            continue
         start = time.perf_counter()
         jobs = [(scenario(r, args.duration), seeds) for r in roads]
         res = ev.run_env(e.spec, jobs, duration=args.duration, env_overrides=e.env_overrides, env_id=e.env_id)
         costs[e.label] = {r: [float(m["cost"]) for m in ms] for r, ms in zip(roads, res, strict=True)}
         walls[e.label] = time.perf_counter() - start
         print(f"{e.label}: {walls[e.label]:.0f} s", flush=True)
-    Path(args.out).write_text(json.dumps({"seeds": seeds, "duration": args.duration, "costs": costs,
+    roads = [r for r in roads if all(r in c for c in costs.values())]
+    out.write_text(json.dumps({"seeds": seeds, "duration": args.duration, "costs": costs,
                                           "wall_s": walls}, indent=1))  # fmt: skip
 
     def ratio(label: str, base: str, road: str) -> str:

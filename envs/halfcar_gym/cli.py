@@ -692,7 +692,8 @@ def _add_benchmark_parser(sub: Any) -> None:
         default=None,
         help="comma-separated non-agent policies (default all: passive, skyhook, lqr, lqr_preview, "
         "lqr_fault_aware, lqr_independent_road, lqg, smc, fosmc, rbf_fosmc, rbf_fosmc_ftc, gasmc, psftc, "
-        "rbf_gain, fosmc_lqr_damper, fosmc_lqr_fault_aware_damper, const_gain, const_gain_damper)",
+        "rbf_gain, fosmc_lqr_damper, fosmc_lqr_fault_aware_damper, const_gain, const_gain_damper); "
+        "nmpc, the nonlinear MPC (the mpc extra; about 20 ms per car and period), only when named",
     )
     b.add_argument("--no-figures", action="store_true", help="tables and CSV only")
     b.add_argument("--no-progress", action="store_true", help="no progress bar")

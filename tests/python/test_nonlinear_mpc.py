@@ -145,10 +145,18 @@ def test_bad_settings_name_the_field(kw, field):
         NonlinearMPC(env, **kw)
 
 
-def test_it_needs_a_force_mode_env_without_a_residual():
+def test_it_needs_a_force_mode_env():
     gain = gym.make("halfcar_gym/HalfCarGainBench-v0")
     with pytest.raises(ValueError, match="action_mode"):
         NonlinearMPC(gain)
-    residual = gym.make(BENCH, residual_on="lqr")
-    with pytest.raises(ValueError, match="residual_on"):
-        NonlinearMPC(residual)
+
+
+def test_in_a_residual_env_it_applies_the_same_commands():
+    """Driving an env with residual_on = "lqr", its residual makes the env apply its command: the
+    same cost as in the plain env (the residual unit, ±750 N, is not reached here)."""
+    road = hg.Road.iso8608("C", 80 / 3.6)
+    plain, residual = _env(road=road), _env(road=road, residual_on="lqr")
+    c_plain, _ = _drive(plain, NonlinearMPC(plain, horizon_s=0.02), 30)
+    c_res, a_res = _drive(residual, NonlinearMPC(residual, horizon_s=0.02), 30)
+    assert np.abs(a_res).max() < 1.0
+    np.testing.assert_allclose(c_res, c_plain, rtol=1e-6)

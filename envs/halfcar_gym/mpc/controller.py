@@ -68,7 +68,9 @@ class NonlinearMPC:
 
     Args:
         env: a halfcar_gym environment in force mode (single, native vector, SB3 adapter or a
-            wrapper of them), without ``residual_on``.
+            wrapper of them). In an env with ``residual_on`` the action is the residual that makes
+            the env apply the MPC's command (the command minus the base controller's, over
+            ``residual_scale`` × the force limit): what an agent learning that residual imitates.
         horizon_s: prediction horizon, s: a whole number of control periods in (0, 2] s.
         step_s: integration step of the prediction model, s: a whole number of plant steps that
             divides the control period (default the plant step, the env's own integration).
@@ -85,7 +87,7 @@ class NonlinearMPC:
         self,
         env: Any,
         *,
-        horizon_s: float = 0.1,
+        horizon_s: float = 0.05,
         step_s: float | None = None,
         terminal: bool = True,
         max_iter: int = 50,
@@ -97,10 +99,6 @@ class NonlinearMPC:
         cfg = self._engine.cfg
         if core.action_mode != "force":
             raise ValueError(f"env action_mode = {core.action_mode!r}: NonlinearMPC needs 'force'")
-        if cfg.get("residual_on"):
-            raise ValueError(
-                f"env residual_on = {cfg['residual_on']!r}: NonlinearMPC needs an env without one"
-            )
         self.period = float(core.control_period)
         self.dt = float(cfg["dt"])
         horizon_s = _positive("horizon_s", horizon_s, MAX_HORIZON_S)
@@ -149,6 +147,9 @@ class NonlinearMPC:
         self._core = core
         self._solver = self._build(options)
         self._fallback = ReferencePolicy(env, "lqr")
+        residual_on = cfg.get("residual_on")
+        self._base = None if not residual_on else ReferencePolicy(env, residual_on)
+        self.residual_scale = float(cfg.get("residual_scale", 0.25))
         self._cars = [_Car() for _ in range(self.num_envs)]
         self._designs: dict[tuple, TerminalCost] = {}
         self._times: list[float] = []
@@ -332,6 +333,7 @@ class NonlinearMPC:
         the privileged state from the env). A car whose episode just ended gets zeros."""
         out = np.zeros((self.num_envs, 2), dtype=np.float32)
         fallback = None
+        base = None if self._base is None else np.asarray(self._base.predict()[0]).reshape(self.num_envs, 2)
         for i, car in enumerate(self._cars):
             view = self._core.plant_view(i)
             if view["needs_reset"]:
@@ -349,6 +351,8 @@ class NonlinearMPC:
                 action = fallback[i]
             else:
                 action = np.clip(u / self.action_scale, -1.0, 1.0)
+            if base is not None:  # the residual onto the base controller's command
+                action = np.clip((action - base[i]) / self.residual_scale, -1.0, 1.0)
             car.at, car.action = at, np.asarray(action, dtype=np.float32)
             out[i] = car.action
         return (out[0] if self._single else out), state
