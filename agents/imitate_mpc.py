@@ -22,6 +22,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import platform
 import shlex
 import sys
@@ -34,12 +35,31 @@ import numpy as np
 COLLECT_SEED0 = 5_000_000
 
 
-def _env(template: Path, cars: int):
+def _cpu_model() -> str:
+    """The CPU's model name (``/proc/cpuinfo``), else the architecture."""
+    try:
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            if line.startswith("model name"):
+                return line.split(":", 1)[1].strip()
+    except OSError:
+        pass
+    return platform.machine()
+
+
+def _meta(template: Path, residual_scale: float | None) -> dict:
+    """The template's meta.json, its env's ``residual_scale`` replaced if given."""
+    meta = json.loads((template / "meta.json").read_text())
+    if residual_scale is not None:
+        meta["env_kwargs"]["residual_scale"] = float(residual_scale)
+    return meta
+
+
+def _env(template: Path, cars: int, residual_scale: float | None):
     import gymnasium as gym
 
     from halfcar_gym.training import env_kwargs_from_json
 
-    meta = json.loads((template / "meta.json").read_text())
+    meta = _meta(template, residual_scale)
     kw = env_kwargs_from_json(meta["env_kwargs"])
     env = gym.make_vec(meta["env_id"], num_envs=cars, vectorization_mode="vector_entry_point", **kw)
     return env, meta
@@ -48,7 +68,7 @@ def _env(template: Path, cars: int):
 def collect(args: argparse.Namespace) -> None:
     from halfcar_gym.mpc import NonlinearMPC
 
-    env, _ = _env(Path(args.template), args.cars)
+    env, _ = _env(Path(args.template), args.cars, args.residual_scale)
     obs, _ = env.reset(seed=[COLLECT_SEED0 + 1000 * args.part + i for i in range(args.cars)])
     mpc = NonlinearMPC(env, horizon_s=args.horizon)
     xs, ys = [], []
@@ -59,8 +79,9 @@ def collect(args: argparse.Namespace) -> None:
         ys.append(action.copy())
         obs, *_ = env.step(action)
     wall = time.perf_counter() - start
-    np.savez_compressed(args.out, obs=np.concatenate(xs), actions=np.concatenate(ys),
-                        wall_s=wall, stats=json.dumps(mpc.stats), horizon_s=args.horizon)  # fmt: skip
+    np.savez_compressed(args.out, obs=np.concatenate(xs), actions=np.concatenate(ys), wall_s=wall,
+                        stats=json.dumps(mpc.stats), horizon_s=args.horizon,
+                        residual_scale=mpc.residual_scale)  # fmt: skip
     print(f"{args.out}: {args.steps * args.cars} samples in {wall:.0f} s; {mpc.stats}")
 
 
@@ -72,7 +93,10 @@ def fit(args: argparse.Namespace) -> None:
     parts = [np.load(p) for p in args.data.split(",")]
     x = np.concatenate([p["obs"] for p in parts]).astype(np.float64)
     y = np.concatenate([p["actions"] for p in parts]).astype(np.float32)
-    collect_wall = float(sum(float(p["wall_s"]) for p in parts))
+    # The parts run side by side, one per core (the documented command): the wall time is the
+    # slowest part's; the core time their sum.
+    part_walls = [float(p["wall_s"]) for p in parts]
+    collect_wall = max(part_walls)
     torch.manual_seed(args.seed)
     rng = np.random.default_rng(args.seed)
     model = PPO.load(template / "model.zip", device="cpu")
@@ -80,7 +104,11 @@ def fit(args: argparse.Namespace) -> None:
 
     from halfcar_gym.training import env_kwargs_from_json, make_sb3_env
 
-    meta = json.loads((template / "meta.json").read_text())
+    own = float(_meta(template, None)["env_kwargs"].get("residual_scale", 0.25))
+    scales = {float(p["residual_scale"]) if "residual_scale" in p.files else own for p in parts}
+    if len(scales) != 1:
+        raise SystemExit(f"--data: recorded with different residual scales {sorted(scales)}")
+    meta = _meta(template, scales.pop())
     venv = make_sb3_env(meta["env_id"], 1, env_kwargs_from_json(meta["env_kwargs"]), 0)
     norm = VecNormalize.load(str(template / "vecnormalize.pkl"), venv)
     norm.obs_rms.mean = x.mean(0)
@@ -136,6 +164,8 @@ def fit(args: argparse.Namespace) -> None:
                 "expert_horizon_s": float(parts[0]["horizon_s"]),
                 "samples": int(len(x)),
                 "collect_wall_s": round(collect_wall, 1),
+                "collect_core_s": round(sum(part_walls), 1),
+                "collect_parts": len(parts),
                 "fit_wall_s": round(fit_wall, 1),
                 "epochs": args.epochs,
                 "held_out_mse": val,
@@ -143,7 +173,7 @@ def fit(args: argparse.Namespace) -> None:
                 "data": args.data,
                 "collect_seeds": f"{COLLECT_SEED0} + 1000 part + car",
             },
-            "machine": platform.processor() or platform.machine(),
+            "machine": f"{_cpu_model()}, {os.cpu_count()} cores",
         }
     )
     (out / "meta.json").write_text(json.dumps(meta, indent=1))
@@ -159,6 +189,9 @@ def main() -> None:
     c.add_argument("--steps", type=int, default=6000)
     c.add_argument("--part", type=int, default=0)
     c.add_argument("--horizon", type=float, default=0.01)
+    c.add_argument(
+        "--residual-scale", type=float, default=None, help="the env's residual_scale (default the template's)"
+    )
     c.add_argument("--out", required=True)
     f = sub.add_parser("fit")
     f.add_argument("--template", required=True)

@@ -107,6 +107,18 @@ def _observes(meta: Mapping[str, Any]) -> list[str]:
     return out
 
 
+def _imitation(im: Mapping[str, Any]) -> str:
+    """The training line of a behaviour-cloned agent (``agents/imitate_mpc.py``)."""
+    return (
+        f"- Behaviour cloning, not RL: the actor fitted by least squares to `{im['expert']}`'s residual "
+        f"(horizon {im['expert_horizon_s']} s) over {im['samples']} recorded periods "
+        f"({im['collect_wall_s']} s to record in {im.get('collect_parts', 1)} processes side by side, "
+        f"{im['fit_wall_s']} s to fit; held-out MSE "
+        f"{im['held_out_mse']:.2e}); the PPO run `{im['template']}` gave the network's form, the env and "
+        "the starting weights"
+    )
+
+
 def card(name: str, meta: Mapping[str, Any], rows: Sequence[Mapping[str, Any]]) -> str:
     """The Markdown model card of agent ``name``."""
     kw = meta.get("env_kwargs", {})
@@ -126,7 +138,9 @@ def card(name: str, meta: Mapping[str, Any], rows: Sequence[Mapping[str, Any]]) 
     lines = [
         f"# {name}",
         "",
-        f"A {str(meta.get('algo', '?')).upper()} agent for `{meta.get('env_id')}` in "
+        f"A {str(meta.get('algo', '?')).upper()} "
+        + ("policy (behaviour-cloned, see Training)" if meta.get("imitation") else "agent")
+        + f" for `{meta.get('env_id')}` in "
         f"{mode} mode, controlling every {period * 1e3:g} ms. Load it with "
         f"`halfcar_gym.agents.load({name!r})`.",
         "",
@@ -134,6 +148,15 @@ def card(name: str, meta: Mapping[str, Any], rows: Sequence[Mapping[str, Any]]) 
         "- Faults: "
         + ("none (healthy car)" if faults == "none" else CURRICULUM)
         + (f", never drawing {', '.join(excluded)}" if excluded else ""),
+        *(
+            [
+                "- Roads: the rough tier's (`HalfCarRoughBench-v0`: ISO 8608 classes B-E at 40-120 km/h, "
+                "class and speed drawn per episode)"
+            ]
+            if meta.get("roads") == "rough"
+            else []
+        ),
+        *([_imitation(meta["imitation"])] if meta.get("imitation") else []),
         f"- Seed {meta.get('seed')}, {meta.get('timesteps')} env steps, {meta.get('wall_time_s')} s wall "
         f"time ({meta.get('machine', '?')}); command: `{meta.get('command', '?')}`",
         *(

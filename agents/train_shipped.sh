@@ -66,6 +66,29 @@ done
 FT=(--algo ppo --action-mode force --faults curriculum --observe sensors --no-observe-fault --history 8 --action-scale 0.25)
 run ppo-force-sensors-fdi-curriculum 0 "${FT[@]}" --observe-diagnosis &
 run ppo-force-sensors-fdi-curriculum 1 "${FT[@]}" --observe-diagnosis & wait
+# The rough-road tier (docs/results.md, "The rough-road tier"): PPO residuals on lqr (lqr's
+# information) and on lqg (the sensors) on the tier's roads, two seeds each, which learn nothing
+# (reported); then the shipped agents: the same networks fitted to the nonlinear MPC's residual
+# (behaviour cloning, agents/imitate_mpc.py; the PPO run of the same seed is the template).
+RR=(--algo ppo --action-mode force --roads rough --timesteps 3000000)
+for seed in 0 1; do
+  run ppo-force-residual-lqr-rough "$seed" "${RR[@]}" --residual-on lqr --road-history 32 &
+  run ppo-force-residual-lqg-rough "$seed" "${RR[@]}" --observe sensors --residual-on lqg & wait
+done
+IM=(.venv/bin/python agents/imitate_mpc.py)
+mkdir -p runs/bc-data
+for kind in lqr lqg; do
+  for seed in 0 1; do
+    for part in $((2 * seed)) $((2 * seed + 1)); do
+      "${IM[@]}" collect --template "runs/ppo-force-residual-$kind-rough-s$seed" --residual-scale 1.0 \
+        --cars 8 --steps 6000 --part "$part" --out "runs/bc-data/$kind-part$part.npz" &
+    done
+    wait
+    "${IM[@]}" fit --template "runs/ppo-force-residual-$kind-rough-s$seed" --seed "$seed" \
+      --data "runs/bc-data/$kind-part$((2 * seed)).npz,runs/bc-data/$kind-part$((2 * seed + 1)).npz" \
+      --out "runs/bc-nmpc-residual-$kind-rough-s$seed"
+  done
+done
 # SAC's curve plateaus with ±0.01 of noise: it ships the evaluation callback's best model (RL Zoo's
 # --load-best, chosen on the evaluation cars), PPO's best is its last (docs/results.md).
 .venv/bin/python agents/ship.py runs/sac-force-road-linear-healthy-s0 sac-force-road-linear-healthy --best
@@ -75,6 +98,7 @@ for name in ppo-force-road-linear-healthy ppo-force-sensors-history-linear-healt
             ppo-force-healthy ppo-force-curriculum ppo-force-curriculum-forcesensor ppo-force-sensors-curriculum \
             ppo-gain-healthy ppo-gain-curriculum ppo-gain-damper-healthy ppo-gain-damper-curriculum \
             ppo-gain-damper-tracker-curriculum ppo-gain-damper-tracker-fault-aware-curriculum \
-            ppo-force-curriculum-no-stuck ppo-residual-lqr-curriculum ppo-force-sensors-fdi-curriculum; do
+            ppo-force-curriculum-no-stuck ppo-residual-lqr-curriculum ppo-force-sensors-fdi-curriculum \
+            bc-nmpc-residual-lqr-rough bc-nmpc-residual-lqg-rough; do
   .venv/bin/python agents/ship.py "runs/$name-s0" "$name"
 done

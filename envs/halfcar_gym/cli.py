@@ -663,12 +663,13 @@ def _add_benchmark_parser(sub: Any) -> None:
         action="store_true",
         help=f"reduced setting (about a minute): seeds {', '.join(map(str, benchmark_quick_seeds()))} "
         "instead of the suites' own, 5 s runs instead of 10 s, and one scenario per fault kind "
-        "in random-faults (6 of 24, the earliest onsets); same policies and periods",
+        "in random-faults (6 of 24, the earliest onsets), single-front and single-rear, and in "
+        "rough-roads the healthy roads at 100 km/h; same policies and periods",
     )
     b.add_argument(
         "--suite",
-        default="paper-healthy,paper-fault,random-faults",
-        help="comma-separated suite names (default: paper-healthy,paper-fault,random-faults)",
+        default=",".join(_default_suites()),
+        help=f"comma-separated suite names (default: {','.join(_default_suites())})",
     )
     b.add_argument("--out", default="benchmark-results", help="output directory")
     b.add_argument(
@@ -816,6 +817,12 @@ def _add_train_parser(sub: Any) -> None:
         "core ran 5x slower than one, docs/performance.md)",
     )
     t.add_argument("--no-progress", action="store_true", help="no progress bar")
+
+
+def _default_suites() -> tuple[str, ...]:
+    from .benchmark.suites import DEFAULT_SUITES
+
+    return DEFAULT_SUITES
 
 
 def _add_sweep_parser(sub: Any) -> None:

@@ -4,7 +4,7 @@ this module (``paper-healthy``, ``paper-fault``, ``random-faults``, ``single-fro
 
     >>> from halfcar_gym import scenarios
     >>> scenarios.list()
-    ['paper-fault', 'paper-healthy', 'random-faults']
+    ['paper-fault', 'paper-healthy', 'random-faults', 'rough-roads', 'single-front', 'single-rear']
     >>> suite = scenarios.load("paper-fault")
     >>> sc = suite[0]
     >>> result = sc.simulate("rbf_fosmc", seed=sc.seeds[0])   # one run, metrics in result.metrics
