@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Day one from the wheel: installs dist/halfcar_gym-*.whl with its rl, bench, video and zoo extras into
+# Day one from the wheel: installs dist/halfcar_gym-*.whl with its rl, bench, video, zoo and mpc extras into
 # a clean venv outside the checkout and, in an empty folder, does what the README and examples/
 # tell a new user: the README's Python blocks, halfcar-gym train (a few thousand steps), loading
 # the run, benchmarking it against the references, RL Zoo training on the shipped hyper-parameters
@@ -52,7 +52,7 @@ EOF
 cache=${HALFCAR_WHEEL_SMOKE_CACHE:-${XDG_CACHE_HOME:-$HOME/.cache}/halfcar-gym-wheel-smoke}
 venv="$cache/venv-$key"
 case "$venv" in "$repo"/*) echo "wheel-smoke: the venv must be outside the checkout" >&2; exit 1;; esac
-extras=rl,bench,video,zoo
+extras=rl,bench,video,zoo,mpc
 if [ "${WHEEL_SMOKE_FRESH:-0}" = 1 ] || [ ! -x "$venv/bin/python" ]; then
   rm -rf "$venv"
   mkdir -p "$cache"
@@ -116,6 +116,13 @@ step "halfcar-gym benchmark --agents ppo-force-healthy,runs/mine" bash -c '
   halfcar-gym benchmark --quick --suite random-faults --periods 0.01 --policies passive,lqr,rbf_fosmc_ftc \
       --agents ppo-force-healthy,runs/mine --no-progress --out bench > bench.txt
   grep -q "| mine |" bench.txt && grep -q "| ppo-force-healthy |" bench.txt && test -f bench/benchmark.csv'
+
+# The rough-road tier with the nonlinear MPC (the mpc extra) and its shipped agent, tiny.
+step "halfcar-gym benchmark --suite rough-roads --policies ...,nmpc" bash -c '
+  halfcar-gym benchmark --quick --suite rough-roads --periods 0.01 --policies passive,lqr,nmpc --seeds 1 \
+      --duration 0.3 --agents bc-nmpc-residual-lqr-rough --no-progress --no-figures --out rough > rough.txt
+  grep -q "| nmpc |" rough.txt && grep -q "| bc-nmpc-residual-lqr-rough |" rough.txt &&
+  grep -q "E 100 km/h" rough/summary.md'
 
 # The README's RL Zoo commands: RL Zoo trains with the shipped hyper-parameters (a few thousand
 # steps) and its run folder loads and benchmarks like ours.

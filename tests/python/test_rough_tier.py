@@ -14,9 +14,7 @@ def test_the_suite_is_healthy_roads_and_random_faults_on_two_roads():
     suite = scenarios.load("rough-roads")
     assert "rough-roads" in scenarios.list() and "rough-roads" in DEFAULT_SUITES
     healthy = [sc for sc in suite if fault_kind(sc) == "none"]
-    assert [road_of(sc) for sc in healthy] == [
-        f"{c} {v} km/h" for c in "CDE" for v in (40, 70, 100, 120)
-    ]
+    assert [road_of(sc) for sc in healthy] == [f"{c} {v} km/h" for c in "CDE" for v in (40, 70, 100, 120)]
     for sc in healthy:
         cls, kmh = sc.name.split("-")
         assert sc.road.speed_mps == pytest.approx(float(kmh.removesuffix("kmh")) / 3.6)
