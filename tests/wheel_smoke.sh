@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Day one from the wheel: installs dist/halfcar_gym-*.whl with its rl, bench, video, zoo and mpc extras into
+# Day one from the wheel: installs dist/halfcar_gym-*.whl with its rl, bench, video, zoo, mpc and datasets extras into
 # a clean venv outside the checkout and, in an empty folder, does what the README and examples/
 # tell a new user: the README's Python blocks, halfcar-gym train (a few thousand steps), loading
 # the run, benchmarking it against the references, RL Zoo training on the shipped hyper-parameters
@@ -52,7 +52,7 @@ EOF
 cache=${HALFCAR_WHEEL_SMOKE_CACHE:-${XDG_CACHE_HOME:-$HOME/.cache}/halfcar-gym-wheel-smoke}
 venv="$cache/venv-$key"
 case "$venv" in "$repo"/*) echo "wheel-smoke: the venv must be outside the checkout" >&2; exit 1;; esac
-extras=rl,bench,video,zoo,mpc
+extras=rl,bench,video,zoo,mpc,datasets
 if [ "${WHEEL_SMOKE_FRESH:-0}" = 1 ] || [ ! -x "$venv/bin/python" ]; then
   rm -rf "$venv"
   mkdir -p "$cache"
@@ -135,7 +135,7 @@ step "halfcar-gym benchmark --agents all,<RL Zoo run>" bash -c '
   grep -q "| ppo/halfcar_gym-HalfCarBench-v0_1 |" zoo-bench.txt && grep -q "| ppo-force-curriculum |" zoo-bench.txt'
 
 # The examples a user copies (those without Ray), in their smoke setting.
-for ex in train_and_benchmark own_controller record_video; do
+for ex in train_and_benchmark own_controller record_video bc_from_dataset; do
   step "examples/$ex.py" "$py" "$repo/examples/$ex.py"
 done
 step "the video was written" bash -c 'ls videos/*.mp4 && test -s "$(ls videos/*.mp4 | head -1)"'

@@ -403,6 +403,36 @@ def benchmark_cmd(args: argparse.Namespace) -> int:
     return 0
 
 
+def dataset_cmd(args: argparse.Namespace) -> int:
+    from . import datasets
+
+    env_kwargs: dict[str, Any] = {}
+    if args.observe is not None:
+        env_kwargs["observe"] = args.observe
+    if args.road_history is not None:
+        env_kwargs["road_history"] = args.road_history
+    ds = datasets.record(
+        args.policy,
+        episodes=args.episodes,
+        out=args.out,
+        faults=args.faults,
+        seed=args.seed,
+        reference=args.reference,
+        dataset_id=args.dataset_id,
+        env_kwargs=env_kwargs,
+    )
+    meta = ds.storage.metadata
+    print(
+        f"wrote the Minari dataset {ds.spec.dataset_id} ({ds.total_episodes} episodes, "
+        f"{ds.total_steps} steps) "
+        f"under {args.out}/; ref_min_score (passive) {meta.get('ref_min_score'):.2f}, ref_max_score "
+        f"({args.reference}) {meta.get('ref_max_score'):.2f}\n"
+        f'load it: MINARI_DATASETS_PATH={args.out} python -c "import minari; '
+        f"print(minari.load_dataset('{ds.spec.dataset_id}'))\""
+    )
+    return 0
+
+
 def fdi_cmd(args: argparse.Namespace) -> int:
     from . import fdi
     from .fdi import reference, report
@@ -848,6 +878,32 @@ def _add_sweep_parser(sub: Any) -> None:
     add_executor_args(w, executor=False)
 
 
+def _add_dataset_parser(sub: Any) -> None:
+    """The ``dataset`` command's arguments."""
+    d = sub.add_parser(
+        "dataset",
+        help="record a reference controller or shipped agent as a Minari dataset (needs the datasets extra)",
+        description="Record episodes of --policy on the benchmark env (one car per episode, 5 s, road seeds "
+        "--seed, --seed + 1, ...) as a Minari offline-RL dataset under --out (its MINARI_DATASETS_PATH): "
+        "observations, actions, rewards, terminations, truncations and the fault labels in infos; "
+        "ref_min_score is passive's mean return and ref_max_score the --reference's on the same cars.",
+        formatter_class=_HelpFormatter,
+    )
+    d.add_argument(
+        "--policy", required=True, help="a controller name (e.g. lqr), nmpc, or a shipped agent / run"
+    )
+    d.add_argument("--episodes", type=int, required=True, help="episodes (cars), 1 to 100000")
+    d.add_argument("--out", required=True, help="the datasets' folder (MINARI_DATASETS_PATH)")
+    d.add_argument("--faults", default="none", choices=("none", "random"), help="healthy, or random faults")
+    d.add_argument("--seed", type=int, default=0, help="first road seed")
+    d.add_argument("--reference", default="lqr", help="the controller of ref_max_score")
+    d.add_argument("--dataset-id", default=None, help="default halfcar/<healthy|random-faults>/<policy>-v0")
+    d.add_argument(
+        "--observe", default=None, choices=("state", "sensors"), help="a controller's env observation"
+    )
+    d.add_argument("--road-history", type=int, default=None, help="a controller's env road history points")
+
+
 def _add_fdi_parser(sub: Any) -> None:
     """The ``fdi`` command's arguments."""
     f = sub.add_parser(
@@ -915,6 +971,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     _add_train_parser(sub)
     _add_sweep_parser(sub)
     _add_fdi_parser(sub)
+    _add_dataset_parser(sub)
     _add_hyperparams_parser(sub)
     args = ap.parse_args(argv)
     if getattr(args, "seeds", None) is not None and args.seeds < 1:
@@ -933,6 +990,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         "train": lambda: train_cmd(args, argv),
         "hyperparams": lambda: hyperparams_cmd(args),
         "fdi": lambda: fdi_cmd(args),
+        "dataset": lambda: dataset_cmd(args),
     }
     try:
         return commands[args.cmd]()

@@ -36,8 +36,17 @@ def _run(name: str, cwd: Path, timeout: float = 600) -> str:
 
 def test_every_example_is_tested():
     tested = {"train_and_benchmark.py", "fault_curriculum.py", "own_controller.py", "record_video.py",
-              "ray_sweep.py"}  # fmt: skip
+              "ray_sweep.py", "bc_from_dataset.py"}  # fmt: skip
     assert {p.name for p in EXAMPLES.glob("*.py")} == tested
+
+
+@needs("minari", "h5py")
+def test_bc_from_dataset(tmp_path):
+    out = _run("bc_from_dataset.py", tmp_path)
+    assert "dataset halfcar/healthy/lqr-v0: 4 episodes, 2000 steps" in out
+    clone = next(line for line in out.splitlines() if line.startswith("clone: cost / lqr"))
+    assert float(clone.split()[4].rstrip(",")) < 1.05  # the clone of lqr is within 5 % of it
+    assert "the recording's own normalised score: 100.0" in out
 
 
 def test_own_controller(tmp_path):
