@@ -32,6 +32,11 @@ e.g.
 """
 
 
+#: The benchmark command's default suites: the paper's and the random faults, so that `make demo`
+#: stays about two minutes (all six suites of DEFAULT_SUITES took 447 s quick, docs/api.md).
+CLI_SUITES = ("paper-healthy", "paper-fault", "random-faults")
+
+
 class _HelpFormatter(argparse.HelpFormatter):
     """Shows each option's default (unless None/False or the help text already says it)."""
 
@@ -693,13 +698,14 @@ def _add_benchmark_parser(sub: Any) -> None:
         action="store_true",
         help=f"reduced setting (about a minute): seeds {', '.join(map(str, benchmark_quick_seeds()))} "
         "instead of the suites' own, 5 s runs instead of 10 s, and one scenario per fault kind "
-        "in random-faults (6 of 24, the earliest onsets), single-front and single-rear, and in "
-        "rough-roads the healthy roads at 100 km/h; same policies and periods",
+        "in random-faults (6 of 24, the earliest onsets; in rough-roads also the healthy roads at "
+        "100 km/h); same policies and periods",
     )
     b.add_argument(
         "--suite",
-        default=",".join(_default_suites()),
-        help=f"comma-separated suite names (default: {','.join(_default_suites())})",
+        default=",".join(CLI_SUITES),
+        help=f"comma-separated suite names (default: {','.join(CLI_SUITES)}; also single-front, "
+        "single-rear and the rough-road tier rough-roads, which the API's DEFAULT_SUITES include)",
     )
     b.add_argument("--out", default="benchmark-results", help="output directory")
     b.add_argument(
@@ -847,12 +853,6 @@ def _add_train_parser(sub: Any) -> None:
         "core ran 5x slower than one, docs/performance.md)",
     )
     t.add_argument("--no-progress", action="store_true", help="no progress bar")
-
-
-def _default_suites() -> tuple[str, ...]:
-    from .benchmark.suites import DEFAULT_SUITES
-
-    return DEFAULT_SUITES
 
 
 def _add_sweep_parser(sub: Any) -> None:
