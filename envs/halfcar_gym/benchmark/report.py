@@ -367,20 +367,15 @@ def write(result: BenchmarkResult, out: str | Path, *, figures: bool = True) -> 
             path = out / f"table_{s.name}_{_ms(p)}.md"
             path.write_text(f"{result.header(p, s.name)}\n\n{result.markdown(p, s.name)}", encoding="utf-8")
             paths.append(path)
-            kinds = result.kinds_markdown(p, s.name)
-            if kinds:
-                path = out / f"kinds_{s.name}_{_ms(p)}.md"
-                path.write_text(
-                    f"Episode cost by fault kind. {result.header(p, s.name)}\n\n{kinds}", encoding="utf-8"
-                )
-                paths.append(path)
-            roads = result.roads_markdown(p, s.name)
-            if roads:
-                path = out / f"roads_{s.name}_{_ms(p)}.md"
-                path.write_text(
-                    f"Healthy cost / passive by road. {result.header(p, s.name)}\n\n{roads}", encoding="utf-8"
-                )
-                paths.append(path)
+            breakdowns = (
+                ("kinds", "Episode cost by fault kind.", result.kinds_markdown(p, s.name)),
+                ("roads", "Healthy cost / passive by road.", result.roads_markdown(p, s.name)),
+            )
+            for prefix, caption, table in breakdowns:
+                if table:
+                    path = out / f"{prefix}_{s.name}_{_ms(p)}.md"
+                    path.write_text(f"{caption} {result.header(p, s.name)}\n\n{table}", encoding="utf-8")
+                    paths.append(path)
     (out / "summary.md").write_text(result.summary(), encoding="utf-8")
     paths.append(out / "summary.md")
     if figures:

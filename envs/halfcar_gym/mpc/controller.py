@@ -207,7 +207,6 @@ class NonlinearMPC:
         self._ubx = np.full(n, np.inf)
         self._lbx[self._n_states :] = -1.0
         self._ubx[self._n_states :] = 1.0
-        self._n_g = model.STATE_DIM * (h + 1)
         return solver
 
     def _road_points(self) -> int:
