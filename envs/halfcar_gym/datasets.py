@@ -50,41 +50,30 @@ _FAULT_TEXT = {
 MAX_EPISODES = 100_000
 
 
-def _policy(name: str, env: Any) -> tuple[Any, str]:
-    """The policy ``name`` on ``env`` and the algorithm name the dataset records."""
-    from ._core import CONTROLLER_NAMES
-
-    if name in CONTROLLER_NAMES:
-        return ReferencePolicy(env, name), name
+def _policy(name: str, agent: Any, env: Any) -> tuple[Any, str]:
+    """The policy ``name`` (``agent`` when it is a loaded agent) on ``env`` and the algorithm name
+    the dataset records."""
+    if agent is not None:
+        return agent, f"{agent.meta.get('algo', 'agent')} ({name})"
     if name == "nmpc":
         from .mpc import NonlinearMPC
 
         return NonlinearMPC(env), "nmpc (halfcar_gym.mpc.NonlinearMPC)"
-    from . import agents
-
-    agent = agents.load(name)
-    return agent, f"{agent.meta.get('algo', 'agent')} ({name})"
+    return ReferencePolicy(env, name), name
 
 
-def _env_kwargs(policy: str, faults: str, env_kwargs: Mapping[str, Any]) -> tuple[str, dict[str, Any]]:
-    """The env id and kwargs of a recording: an agent's own env (its observation), else the
+def _env_kwargs(agent: Any, faults: str, env_kwargs: Mapping[str, Any]) -> tuple[str, dict[str, Any]]:
+    """The env id and kwargs of a recording: ``agent``'s own env (its observation), else the
     benchmark env with ``env_kwargs``; healthy or random faults; no domain randomisation."""
-    from ._core import CONTROLLER_NAMES
-
     env_id, kw = _registration.BENCHMARK_ENV_ID, {"action_mode": "force"}
-    if policy not in CONTROLLER_NAMES and policy != "nmpc":
-        from . import agents
-
-        agent = agents.load(policy)
+    if agent is not None:
         env_id, kw = agent.env_id, dict(agent.env_kwargs)
     kw.update(env_kwargs)
     kw["randomisation"] = None
     if faults == "random":
         from .training import curriculum_sampler
 
-        sampler = curriculum_sampler()
-        sampler.severity = 1.0
-        kw["faults"] = sampler
+        kw["faults"] = curriculum_sampler(severity=1.0)
     else:
         kw["faults"] = None
     return env_id, kw
@@ -183,7 +172,12 @@ def record(
 
     if reference not in CONTROLLER_NAMES:
         raise ValueError(f"reference = {reference!r}: expected one of {list(CONTROLLER_NAMES)}")
-    env_id, kw = _env_kwargs(policy, faults, dict(env_kwargs or {}))
+    agent = None
+    if policy not in CONTROLLER_NAMES and policy != "nmpc":
+        from . import agents
+
+        agent = agents.load(policy)
+    env_id, kw = _env_kwargs(agent, faults, dict(env_kwargs or {}))
     name = Path(policy).name if policy not in CONTROLLER_NAMES else policy
     dataset_id = dataset_id or f"halfcar/{'healthy' if faults == 'none' else 'random-faults'}/{name}-v0"
     out = Path(out)
@@ -192,13 +186,13 @@ def record(
     made: dict[str, str] = {}
 
     def make(env: Any) -> Any:
-        p, made["algo"] = _policy(policy, env)
+        p, made["algo"] = _policy(policy, agent, env)
         return p
 
     buffers, _ = _run(make, env_id, kw, seeds, record=True)
     # The normalisers on the same cars: passive (the env's zero action) and the reference.
-    ref_kw = {**kw, "residual_on": None} if kw.get("residual_on") else kw
-    base_kw = {k: v for k, v in ref_kw.items() if k not in ("action_scale",)}
+    # (An agent's residual and action scale left out: these drive the plain force-mode env.)
+    base_kw = {k: v for k, v in kw.items() if k not in ("residual_on", "action_scale")}
     _, passive = _run(lambda env: ReferencePolicy(env, "passive"), env_id, base_kw, seeds, record=False)
     _, best = _run(lambda env: ReferencePolicy(env, reference), env_id, base_kw, seeds, record=False)
     import gymnasium as gym
@@ -218,7 +212,6 @@ def record(
                 eval_env=spec,
                 algorithm_name=made.get("algo", policy),
                 author="halfcar-gym",
-                code_permalink="https://github.com/halfcar-gym/halfcar-gym",
                 ref_min_score=float(np.mean(passive)),
                 ref_max_score=float(np.mean(best)),
                 description=(

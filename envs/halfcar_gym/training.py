@@ -257,15 +257,16 @@ def _tuple(v: Any) -> Any:
     return tuple(v) if isinstance(v, list) else v
 
 
-def curriculum_sampler(exclude_kinds: Sequence[str] = ()) -> FaultSampler:
-    """The curriculum's fault sampler at severity 0 (the callback raises it)."""
+def curriculum_sampler(exclude_kinds: Sequence[str] = (), severity: float = 0.0) -> FaultSampler:
+    """The curriculum's fault sampler at ``severity`` (0: its start, which the callback raises;
+    1: its end, every kind at full size)."""
     bad = sorted(set(exclude_kinds) - set(CURRICULUM_KINDS))
     if bad:
         raise ValueError(f"exclude_kinds = {bad}: expected some of {list(CURRICULUM_KINDS)}")
     kinds = [k for k in CURRICULUM_KINDS if k not in exclude_kinds]
     if not kinds:
         raise ValueError("exclude_kinds removes every fault kind")
-    return FaultSampler(0.0, kinds)
+    return FaultSampler(severity, kinds)
 
 
 @dataclass
@@ -456,8 +457,7 @@ def train(
     # what meta.json records as the agent's env (the engine copies the sampler it is given).
     end_kw = dict(kw)
     if with_faults:
-        end_kw["faults"] = curriculum_sampler(exclude_kinds)
-        end_kw["faults"].severity = 1.0
+        end_kw["faults"] = curriculum_sampler(exclude_kinds, severity=1.0)
     # Wrapped like the training env, so that EvalCallback can sync the VecNormalize statistics.
     # Reseeded at every evaluation: the learning curve is measured on the same held-out cars.
     fixed = _fixed_seed_env_class()(make_sb3_env(env_id, eval_cars, end_kw, EVAL_SEED_BASE), EVAL_SEED_BASE)

@@ -179,8 +179,8 @@ class NonlinearMPC:
         for k in range(h):
             xk = xs[:, k] * scale
             # The first period at the plant step (the command applied), the others at step_s.
-            start = 0 if k == 0 else n + 1 + (k - 1) * (s + 1)
-            f, window = (first, slice(0, n + 1)) if k == 0 else (rest, slice(start, start + s + 1))
+            f, start, width = (first, 0, n) if k == 0 else (rest, n + 1 + (k - 1) * (s + 1), s)
+            window = slice(start, start + width + 1)
             x_next, stage = f(xk, us[:, k] * limit, front[window], rear[window], car, wts, self.period)
             cost += stage
             gaps.append(xs[:, k + 1] - x_next / scale)

@@ -51,8 +51,7 @@ def terminal_cost(
         "lqr_speed_mps": float(speed_mps),
         **{f"lqr_weight_{k}": float(v) for k, v in weights.items()},
     }
-    numeric = {k: v for k, v in params.items()}
-    d = lqr_design(control_period, numeric, controller, dt=dt, dense=True)
+    d = lqr_design(control_period, dict(params), controller, dt=dt, dense=True)
     p = solve_discrete_are(d["a"], d["b"], d["q"], d["r"], s=d["n"])
     p = 0.5 * (p + p.T)
     # The Rust design solves the plant block on its own: the two must agree.
