@@ -2,9 +2,9 @@
 # Both set up everything on a fresh machine: a venv in .venv with the package built by maturin.
 PY      := .venv/bin/python
 VENV    := VIRTUAL_ENV=$(CURDIR)/.venv PATH=$(CURDIR)/.venv/bin:$(PATH)
-EXTRAS  ?= test,rl,bench,ray,video,mpc,datasets
+EXTRAS  ?= test,rl,bench,ray,video,mpc,datasets,docs
 
-.PHONY: demo test lint rust-test py-test build wheel wheel-smoke bench paper benchmark agents clean
+.PHONY: demo test lint docs rust-test py-test build wheel wheel-smoke bench paper benchmark agents clean
 
 .venv/.deps: pyproject.toml
 	python3 -m venv .venv
@@ -44,18 +44,23 @@ lint: .venv/.deps build
 	$(PY) -m ruff check envs agents tests scripts benches examples
 	$(PY) -m ruff format --check envs agents tests scripts benches examples
 
+# The documentation site (docs/*.md, the README, the API reference from the docstrings and
+# _core.pyi) in docs/_build/html, read afresh every time (-E) so that any warning fails it.
+docs: .venv/.deps build
+	$(PY) -m sphinx -q -E -W --keep-going -b html docs docs/_build/html
+
 rust-test:
 	cargo test --release
 
 py-test: build
 	$(PY) -m pytest -q
 
-# wheel-smoke before py-test, so that pytest's line closes the output.
-test: lint rust-test wheel-smoke py-test
+# wheel-smoke and docs before py-test, so that pytest's line closes the output.
+test: lint rust-test wheel-smoke docs py-test
 
 bench: build
 	cargo bench
 	$(PY) benches/throughput.py --plot docs/throughput.png --write docs/performance.md
 
 clean:
-	rm -rf .venv target
+	rm -rf .venv target docs/_build

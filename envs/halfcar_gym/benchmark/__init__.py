@@ -60,7 +60,19 @@ linear plant nothing can beat). Groups: every
 run of a suite (``scenario = "*"``, ``fault_kind = "*"``), per fault kind (suites with several
 kinds; ``scenario = "*"``) and per scenario (suites with several scenarios).
 
+Scores (:mod:`.scores`): every run's ``score = 100 × (passive − cost) / (passive − reference)`` on
+the same car, 0 = passive and 100 = :data:`SCORE_REFERENCE` (``lqr_fault_aware``, the optimum told
+the true faults: privileged, a bound; ``lqr`` on a healthy car); every table has a ``score`` column
+and names its reference in its caption. :mod:`.aggregates` aggregates them across the tasks
+(suite × scenario at the main period) and training seeds with rliable: interquartile mean, mean,
+median and optimality gap with stratified bootstrap 95 % intervals, performance profiles and the
+probability of improvement of each agent over ``lqg``; runs named ``<name>-s<seed>`` (e.g.
+``--agents all,runs/ppo-x-s1,runs/ppo-x-s2``) join the shipped ``<name>``'s group.
+
 Output (:func:`write`): ``benchmark.csv`` (tidy rows, :data:`CSV_COLUMNS`, SI units),
+``runs.csv`` (every run's cost and score with its group and training seed,
+:data:`~.aggregates.RUNS_COLUMNS`: to recompute the aggregates), ``aggregates.md`` and
+``aggregates.png`` (the rliable table and figure; needs rliable, the ``bench`` extra),
 ``table_<suite>_<P>ms.md`` per period × suite, ``kinds_<suite>_<P>ms.md`` (by fault kind),
 ``summary.md`` (all of them, with notes: in the quick setting the measured CI half-widths, see
 :meth:`BenchmarkResult.quick_note`), and with matplotlib (:mod:`.plots`)
@@ -77,13 +89,15 @@ folder has ``evaluations.npz``, with passive's and lqr's returns on the same car
 Modules: :mod:`.entries` (the policies: :class:`Entry`, baseline and agent entries, env ids),
 :mod:`.suites` (suites as run, the quick setting, fault kinds), :mod:`.grids` (the constant-gain
 and skyhook grids), :mod:`.runner` (tasks, :func:`run`), :mod:`.stats` (CIs, paired ratios, tidy
-rows), :mod:`.report` (:class:`BenchmarkResult`, tables, CSV, :func:`write`), :mod:`.series`
+rows), :mod:`.scores` (the normalised score), :mod:`.aggregates` (rliable's statistics),
+:mod:`.report` (:class:`BenchmarkResult`, tables, CSV, :func:`write`), :mod:`.series`
 (the figures' extra runs), :mod:`.plots` (figures). Every public name is importable from
 ``halfcar_gym.benchmark``.
 """
 
 from __future__ import annotations
 
+from .aggregates import RUNS_COLUMNS, Aggregates, aggregate, write_runs_csv
 from .entries import (
     CONST_SCHEDULES,
     DEFAULT_POLICIES,
@@ -102,6 +116,7 @@ from .grids import TUNING_DURATION, TUNING_SEEDS, const_gain_choice, skyhook_gri
 from .plots import write_plots
 from .report import BenchmarkResult, write
 from .runner import SCENARIOS_PER_TASK, run
+from .scores import MIN_GAIN, SCORE, SCORE_REFERENCE, add_scores, score
 from .stats import CSV_COLUMNS, METRICS
 from .suites import (
     DEFAULT_PERIODS,
@@ -122,26 +137,35 @@ __all__ = [
     "GAIN_POLICIES",
     "CONST_SCHEDULES",
     "METRICS",
+    "MIN_GAIN",
     "OPTIMUM",
     "PASSIVE",
     "PRIVILEGED",
     "QUICK_DURATION",
     "QUICK_SEEDS",
     "REFERENCE",
+    "RUNS_COLUMNS",
+    "SCORE",
+    "SCORE_REFERENCE",
     "SCENARIOS_PER_TASK",
     "TUNING_DURATION",
     "TUNING_SEEDS",
+    "Aggregates",
     "BenchmarkResult",
     "Entry",
     "SuiteRun",
+    "add_scores",
     "agent_entries",
+    "aggregate",
     "baseline_entries",
     "const_gain_choice",
     "env_id_of",
     "fault_kind",
     "quick_scenarios",
     "run",
+    "score",
     "skyhook_grid",
     "write",
+    "write_runs_csv",
     "write_plots",
 ]

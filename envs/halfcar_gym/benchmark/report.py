@@ -12,6 +12,7 @@ from typing import Any
 import numpy as np
 
 from .. import evaluate as ev
+from . import scores
 from .entries import OPTIMUM, PRIVILEGED, REFERENCE, Entry
 from .stats import CSV_COLUMNS
 from .suites import SuiteRun, fault_kind, road_of
@@ -32,6 +33,8 @@ class BenchmarkResult:
             fault (:func:`.series.record`); ``spectra``: ``{label: {"body_acc": cars × T, ...}}``
             on the healthy car; ``learning``: the agents' learning curves with the references'
             returns on the same cars (:func:`.series.learning_references`).
+        score_refs: per task ``(period, suite, scenario)`` the name of the score's reference
+            (:func:`.scores.add_scores`).
         settings: how it was run (for the table headers); ``wall_s``: seconds.
     """
 
@@ -45,6 +48,7 @@ class BenchmarkResult:
     series: dict[str, dict[str, Any]] = field(default_factory=dict)
     spectra: dict[str, dict[str, Any]] = field(default_factory=dict)
     learning: list[dict[str, Any]] = field(default_factory=list)
+    score_refs: dict[tuple[float, str, str], str] = field(default_factory=dict)
     settings: dict[str, Any] = field(default_factory=dict)
     wall_s: float = math.nan
 
@@ -125,7 +129,8 @@ class BenchmarkResult:
             "reward); "
             f"cost / passive, cost / {OPTIMUM} = paired ratios ({OPTIMUM}: the optimum for the linearised "
             "car; it reads the state and the front road over the wheelbase delay; privileged: "
-            f"{', '.join(PRIVILEGED)}); Δ = paired change vs {REFERENCE} (negative = lower)"
+            f"{', '.join(PRIVILEGED)}); Δ = paired change vs {REFERENCE} (negative = lower); "
+            + scores.caption(self.score_refs, period, suite)
         )
 
     def markdown(self, period: float, suite: str) -> str:
@@ -146,6 +151,7 @@ class BenchmarkResult:
             *[c[1] for c in cols],
             "cost / passive",
             f"cost / {OPTIMUM}",
+            "score",
             f"Δcost vs {REFERENCE}",
             f"Δbody_acc vs {REFERENCE}",
         ]
@@ -165,6 +171,7 @@ class BenchmarkResult:
                 cells.append(self._cell(label, metric, period, suite, scale))
             cells.append(self._ratio_cell(label, "cost", period, suite))
             cells.append(self._ratio_cell(label, "cost", period, suite, "ratio_optimum"))
+            cells.append(self._score_cell(label, period, suite))
             for metric in ("cost", "body_acc"):
                 cells.append(self._change_cell(label, metric, period, suite))
             lines.append("| " + " | ".join(cells) + " |")
@@ -176,7 +183,7 @@ class BenchmarkResult:
         kinds = self._suite(suite).kinds
         if len(kinds) < 2:
             return ""
-        head = ["policy", "mode", *kinds]
+        head = ["policy", "mode", *kinds, "score (all kinds)"]
         lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
         for label in self.labels(period):
             if (label, period) in self.not_run:
@@ -188,6 +195,7 @@ class BenchmarkResult:
                 c = self._cell(label, "cost", period, suite, 1.0, fault_kind=k)
                 ch = self._change_cell(label, "cost", period, suite, fault_kind=k)
                 cells.append(c + ("" if ch in ("–", "0") else f" ({ch})"))
+            cells.append(self._score_cell(label, period, suite))
             lines.append("| " + " | ".join(cells) + " |")
         return "\n".join(lines) + "\n"
 
@@ -197,7 +205,7 @@ class BenchmarkResult:
         scs = [sc for sc in self._suite(suite).scenarios if road_of(sc) and fault_kind(sc) == "none"]
         if len(scs) < 2:
             return ""
-        head = ["policy", "mode", *(road_of(sc) for sc in scs)]
+        head = ["policy", "mode", *(road_of(sc) for sc in scs), "score (these roads)"]
         lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
         for label in self.labels(period):
             if (label, period) in self.not_run:
@@ -210,6 +218,7 @@ class BenchmarkResult:
                     continue
                 x, half = r[0]["ratio_passive"], r[0]["ratio_passive_ci_half"]
                 cells.append(f"{x:.3f}" + ("" if math.isnan(half) else f" ± {half:.3f}"))
+            cells.append(self._roads_score_cell(label, period, suite, [sc.name for sc in scs]))
             if any(c != "–" for c in cells[2:]):
                 lines.append("| " + " | ".join(cells) + " |")
         return "\n".join(lines) + "\n"
@@ -235,6 +244,30 @@ class BenchmarkResult:
             return "0"
         ch, half = r[0]["change_pct"], r[0]["change_ci_half"]
         return f"{ch:+.1f} %" + ("" if math.isnan(half) else f" ± {half:.1f}")
+
+    def _score_cell(self, label: str, period: float, suite: str, fault_kind: str = "*") -> str:
+        r = self.select(
+            policy=label, metric=scores.SCORE, period=period, suite=suite, scenario="*", fault_kind=fault_kind
+        )
+        if not r or math.isnan(r[0]["mean"]):
+            return "–"
+        mean, half = r[0]["mean"], r[0]["ci_half"]
+        return f"{mean:.1f}" + ("" if math.isnan(half) else f" ± {half:.1f}")
+
+    def _roads_score_cell(self, label: str, period: float, suite: str, scenarios: list[str]) -> str:
+        x = [
+            r[scores.SCORE]
+            for r in self.runs
+            if r["policy"] == label
+            and abs(r["period"] - period) < 1e-12
+            and r["suite"] == suite
+            and r["scenario"] in scenarios
+            and not math.isnan(r[scores.SCORE])
+        ]
+        mean, half, _ = ev.ci95(x)
+        if math.isnan(mean):
+            return "–"
+        return f"{mean:.1f}" + ("" if math.isnan(half) else f" ± {half:.1f}")
 
     def _ratio_cell(
         self, label: str, metric: str, period: float, suite: str, column: str = "ratio_passive"
@@ -290,8 +323,9 @@ class BenchmarkResult:
             "the suites' own seeds, 10 s runs) before comparing them."
         )
 
-    def summary(self) -> str:
-        """Every table: per period × suite the main table and the fault-kind breakdown, then notes."""
+    def summary(self, aggregates: Any = None) -> str:
+        """Every table: per period × suite the main table and the fault-kind breakdown, the
+        ``aggregates`` (:func:`.aggregates.aggregate`) if given, then notes."""
         parts = ["# Benchmark", "", self._settings_text(), ""]
         for p in self.periods:
             for s in self.suites:
@@ -308,6 +342,10 @@ class BenchmarkResult:
                 roads = self.roads_markdown(p, s.name)
                 if roads:
                     parts += [f"Healthy cost / passive by road ({s.name}, {p * 1e3:g} ms):", "", roads]
+        if aggregates is not None:
+            from .aggregates import markdown
+
+            parts += ["## Scores across suites and training seeds", "", markdown(aggregates)]
         parts += ["## Notes", "", *self._notes()]
         return "\n".join(parts) + "\n"
 
@@ -376,7 +414,17 @@ def write(result: BenchmarkResult, out: str | Path, *, figures: bool = True) -> 
                     path = out / f"{prefix}_{s.name}_{_ms(p)}.md"
                     path.write_text(f"{caption} {result.header(p, s.name)}\n\n{table}", encoding="utf-8")
                     paths.append(path)
-    (out / "summary.md").write_text(result.summary(), encoding="utf-8")
+    from . import aggregates
+
+    paths.append(aggregates.write_runs_csv(result, out / "runs.csv"))
+    agg = aggregates.aggregate(result)
+    if agg is not None:
+        path = out / "aggregates.md"
+        path.write_text(aggregates.markdown(agg), encoding="utf-8")
+        paths.append(path)
+        if figures:
+            paths.append(aggregates.plot(agg, out / "aggregates.png"))
+    (out / "summary.md").write_text(result.summary(agg), encoding="utf-8")
     paths.append(out / "summary.md")
     if figures:
         from .plots import write_plots

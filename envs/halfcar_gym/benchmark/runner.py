@@ -25,6 +25,7 @@ from .entries import (
 )
 from .grids import GRID_FILE, TUNING_SEEDS, const_gain_choice
 from .report import BenchmarkResult
+from .scores import add_scores
 from .stats import aggregate
 from .suites import DEFAULT_PERIODS, DEFAULT_SUITES, SuiteRun, fault_kind, prepare_suites
 
@@ -206,6 +207,7 @@ def run(
             if not isinstance(out, str) and (t.entry.label, t.period) not in not_run:
                 runs += out
 
+    score_refs = add_scores(runs)
     rows = aggregate(runs, entries, runs_on, periods)
     from .. import __version__
 
@@ -217,6 +219,7 @@ def run(
         suites=runs_on,
         periods=periods,
         const_gain=const,
+        score_refs=score_refs,
         settings={"quick": quick, "version": __version__, "agents_failed": failed},
     )
     if series:

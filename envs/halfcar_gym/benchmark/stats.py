@@ -13,6 +13,7 @@ import numpy as np
 
 from .. import evaluate as ev
 from .entries import OPTIMUM, PASSIVE, REFERENCE, Entry
+from .scores import SCORE
 from .suites import SuiteRun, fault_kind
 
 #: Metrics of every run (``body_acc_wk``: sampled once per control period, see
@@ -76,8 +77,10 @@ def aggregate(
                     ref = [r for r in ref_all if keep(r)]
                     pas = [r for r in pas_all if keep(r)]
                     opt = [r for r in opt_all if keep(r)]
-                    for m in METRICS:
+                    for m in (*METRICS, SCORE) if mine and SCORE in mine[0] else METRICS:
                         x = [r[m] for r in mine]
+                        if m == SCORE:  # runs without headroom have no score (.scores)
+                            x = [v for v in x if not math.isnan(v)]
                         mean, half, std = ev.ci95(x)
                         ch, ch_half = paired(mine, ref, m, lambda a, b: 100.0 * (a - b) / b)
                         ra, ra_half = paired(mine, pas, m, lambda a, b: a / b)
@@ -91,7 +94,7 @@ def aggregate(
                                 "scenario": scen,
                                 "fault_kind": kind,
                                 "metric": m,
-                                "n": len(mine),
+                                "n": len(x),
                                 "mean": mean,
                                 "ci_low": mean - half,
                                 "ci_high": mean + half,
