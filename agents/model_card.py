@@ -119,8 +119,18 @@ def _imitation(im: Mapping[str, Any]) -> str:
     )
 
 
-def card(name: str, meta: Mapping[str, Any], rows: Sequence[Mapping[str, Any]]) -> str:
-    """The Markdown model card of agent ``name``."""
+def _score(rows: Sequence[Mapping[str, Any]], name: str, suite: str, period: float) -> str:
+    r = _cell(rows, name, suite, period, metric="score")
+    if r is None or math.isnan(r["mean"]):
+        return "–"
+    return f"{r['mean']:.1f}" + ("" if math.isnan(r["ci_half"]) else f" ± {r['ci_half']:.1f}")
+
+
+def card(
+    name: str, meta: Mapping[str, Any], rows: Sequence[Mapping[str, Any]], role: str | None = None
+) -> str:
+    """The Markdown model card of agent ``name``; ``role``: why it ships (the curated zoo's
+    :data:`halfcar_gym.agents.ROLES`)."""
     kw = meta.get("env_kwargs", {})
     hp = meta.get("hyperparams") or {}
     period = float(kw.get("control_period", 0.01))
@@ -143,6 +153,7 @@ def card(name: str, meta: Mapping[str, Any], rows: Sequence[Mapping[str, Any]]) 
         + f" for `{meta.get('env_id')}` in "
         f"{mode} mode, controlling every {period * 1e3:g} ms. Load it with "
         f"`halfcar_gym.agents.load({name!r})`.",
+        *(["", f"Why it ships: {role}."] if role else []),
         "",
         "## Training",
         "- Faults: "
@@ -180,11 +191,13 @@ def card(name: str, meta: Mapping[str, Any], rows: Sequence[Mapping[str, Any]]) 
         "95 % CI over the runs (n) of each suite; `× passive` and `× lqr` the paired ratios, Δ the paired "
         "change against `rbf_fosmc_ftc` (negative = cheaper). `lqr` is the optimum for the linearised car "
         "(privileged: the state and the front road over the wheelbase delay; nothing beats it on the linear "
-        "plant), `lqg` the optimum for what the sensors see.",
+        "plant), `lqg` the optimum for what the sensors see. `score` = 100 × (passive − cost) / (passive − "
+        "reference) per run, 0 = passive, 100 = `lqr_fault_aware` (`lqr` told the faults; `lqr` itself on a "
+        "healthy car), runs without headroom left out.",
         "",
-        f"| suite | n | {name} | × passive | × lqr | Δ vs rbf_fosmc_ftc | passive | lqr | lqg "
+        f"| suite | n | {name} | × passive | × lqr | score | Δ vs rbf_fosmc_ftc | passive | lqr | lqg "
         "| rbf_fosmc_ftc |",
-        "|---|---|---|---|---|---|---|---|---|---|",
+        "|---|---|---|---|---|---|---|---|---|---|---|",
     ]
     limits: list[str] = []
     for s in suites:
@@ -197,6 +210,7 @@ def card(name: str, meta: Mapping[str, Any], rows: Sequence[Mapping[str, Any]]) 
             f"| {s} | {me['n']:.0f} | {_pm(me['mean'], me['ci_half'])} | "
             f"{_pm(me['ratio_passive'], me['ratio_passive_ci_half'])} | "
             f"{_pm(me.get('ratio_optimum', math.nan), me.get('ratio_optimum_ci_half', math.nan))} | "
+            f"{_score(rows, name, s, period)} | "
             f"{_pm(me['change_pct'], me['change_ci_half'], pct=True)} | " + " | ".join(ref_txt) + " |"
         )
         if me["n"] <= 5:
@@ -263,7 +277,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         name = folder.name
         dest = Path(args.out) / f"{name}.md" if args.out else folder / "MODEL_CARD.md"
         dest.parent.mkdir(parents=True, exist_ok=True)
-        dest.write_text(card(name, meta, rows), encoding="utf-8")
+        dest.write_text(card(name, meta, rows, agents.role(name)), encoding="utf-8")
         print(dest)
     return 0
 

@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
-# Trains every shipped agent (and the extra training seeds docs/results.md reports), two runs at a
-# time on a 2-core machine, then copies the seed-0 runs into the package (agents/ship.py).
+# Trains every agent docs/results.md reports (the shipped zoo, the extra training seeds and the
+# agents that left the zoo), two runs at a time on a 2-core machine, then copies the seed-0 runs of
+# the zoo into the package (agents/ship.py).
 # Seed 0 ships whatever it scores: no selection among seeds. Usage: bash agents/train_shipped.sh
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -43,7 +44,7 @@ run ppo-lstm-force-sensors-healthy 0 --algo ppo_lstm --action-mode force --obser
 # A linear actor (the optimum's own form: linear in the state and the road history), 32 road points
 # or the last 15 sensor frames (docs/results.md, "A linear actor").
 LIN=(--params "policy_kwargs:dict(log_std_init=-2, ortho_init=True, activation_fn=nn.Tanh, net_arch=dict(pi=[], vf=[64, 64]))")
-for seed in 0 1 2; do
+for seed in 0 1 2 3 4; do
   run ppo-force-road-linear-healthy "$seed" --algo ppo --action-mode force --road-history 32 --action-scale 0.25 "${LIN[@]}" &
   run ppo-force-sensors-history-linear-healthy "$seed" --algo ppo --action-mode force --observe sensors --history 15 \
       --action-scale 0.25 "${LIN[@]}" & wait
@@ -62,10 +63,13 @@ for seed in 1 2; do  # extra training seeds of the two best memory agents (docs/
 done
 # Fault tolerance from the sensors (docs/results.md, "Fault tolerance from the sensors"): the
 # reference detector's alarm and estimates observed (computed from the sensors, not privileged),
-# the delivered forces and the 8 previous frames; seed 1 is reported beside the shipped seed 0.
+# the delivered forces and the 8 previous frames; five training seeds (the aggregate scores).
 FT=(--algo ppo --action-mode force --faults curriculum --observe sensors --no-observe-fault --history 8 --action-scale 0.25)
 run ppo-force-sensors-fdi-curriculum 0 "${FT[@]}" --observe-diagnosis &
 run ppo-force-sensors-fdi-curriculum 1 "${FT[@]}" --observe-diagnosis & wait
+run ppo-force-sensors-fdi-curriculum 2 "${FT[@]}" --observe-diagnosis &
+run ppo-force-sensors-fdi-curriculum 3 "${FT[@]}" --observe-diagnosis & wait
+run ppo-force-sensors-fdi-curriculum 4 "${FT[@]}" --observe-diagnosis
 # The rough-road tier (docs/results.md, "The rough-road tier"): PPO residuals on lqr (lqr's
 # information) and on lqg (the sensors) on the tier's roads, two seeds each, which learn nothing
 # (reported); then the shipped agents: the same networks fitted to the nonlinear MPC's residual
@@ -91,14 +95,12 @@ for kind in lqr lqg; do
 done
 # SAC's curve plateaus with ±0.01 of noise: it ships the evaluation callback's best model (RL Zoo's
 # --load-best, chosen on the evaluation cars), PPO's best is its last (docs/results.md).
+# The curated zoo (halfcar_gym/agents/roles.py): the 12 agents that ship; the other runs above stay
+# in runs/ (docs/results.md reports them).
 .venv/bin/python agents/ship.py runs/sac-force-road-linear-healthy-s0 sac-force-road-linear-healthy --best
-for name in ppo-force-road-linear-healthy ppo-force-sensors-history-linear-healthy \
-            ppo-force-road-healthy ppo-force-sensors-history-healthy sac-force-road-healthy ppo-force-road-curriculum \
-            ppo-force-residual-lqg-curriculum ppo-lstm-force-sensors-healthy \
-            ppo-force-healthy ppo-force-curriculum ppo-force-curriculum-forcesensor ppo-force-sensors-curriculum \
-            ppo-gain-healthy ppo-gain-curriculum ppo-gain-damper-healthy ppo-gain-damper-curriculum \
-            ppo-gain-damper-tracker-curriculum ppo-gain-damper-tracker-fault-aware-curriculum \
-            ppo-force-curriculum-no-stuck ppo-residual-lqr-curriculum ppo-force-sensors-fdi-curriculum \
+for name in ppo-force-healthy ppo-force-road-linear-healthy ppo-force-sensors-history-linear-healthy \
+            ppo-force-road-curriculum ppo-force-residual-lqg-curriculum ppo-force-sensors-fdi-curriculum \
+            ppo-lstm-force-sensors-healthy ppo-gain-healthy ppo-gain-damper-tracker-fault-aware-curriculum \
             bc-nmpc-residual-lqr-rough bc-nmpc-residual-lqg-rough; do
   .venv/bin/python agents/ship.py "runs/$name-s0" "$name"
 done

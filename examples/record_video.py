@@ -15,7 +15,7 @@ import halfcar_gym as hg
 SMOKE = os.environ.get("HALFCAR_GYM_SMOKE") == "1"
 STEPS = 50 if SMOKE else 500
 
-agent = hg.agents.load("ppo-force-curriculum")
+agent = hg.agents.load("ppo-force-road-curriculum")
 # The env the agent was trained on (random faults at full severity), as a single env that draws.
 env = gym.make(agent.env_id, render_mode="rgb_array", **agent.env_kwargs)
 env = RecordVideo(env, "videos", name_prefix="halfcar", episode_trigger=lambda episode: episode == 0)

@@ -10,6 +10,9 @@ Cells: mean over cars of cost / passive cost of the same car, ± the 95 % t inte
 the paired difference to ``rbf_gain`` on the same cars (negative = better), ± its 95 % interval.
 
     .venv/bin/python scripts/gain_headroom.py --out docs/gain_headroom.md
+
+The agents that left the curated zoo are read from their training runs (``runs/<name>-s0``, made
+by ``make agents``); the shipped ones by name.
 """
 
 from __future__ import annotations
@@ -32,13 +35,13 @@ from halfcar_gym.gain_scheduling import search as gs
 from halfcar_gym.policies import ConstantGainPolicy, RbfGainScheduler, ReferencePolicy
 
 SUITES = ("paper-healthy", "paper-fault", "random-faults")
-FORCE_AGENTS = ("ppo-force-healthy", "ppo-force-road-healthy", "ppo-force-residual-lqg-curriculum")
+FORCE_AGENTS = ("ppo-force-healthy", "runs/ppo-force-road-healthy-s0", "ppo-force-residual-lqg-curriculum")
 GAIN_AGENTS = (
     "ppo-gain-healthy",
-    "ppo-gain-curriculum",
-    "ppo-gain-damper-healthy",
-    "ppo-gain-damper-curriculum",
-    "ppo-gain-damper-tracker-curriculum",
+    "runs/ppo-gain-curriculum-s0",
+    "runs/ppo-gain-damper-healthy-s0",
+    "runs/ppo-gain-damper-curriculum-s0",
+    "runs/ppo-gain-damper-tracker-curriculum-s0",
     "ppo-gain-damper-tracker-fault-aware-curriculum",
 )
 REWARD = {"reward_weights": _registration.BENCHMARK_KWARGS["reward_weights"]}

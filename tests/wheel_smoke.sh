@@ -132,7 +132,7 @@ step "python -m rl_zoo3.train -conf \$(halfcar-gym hyperparams --algo ppo)" \
 step "halfcar-gym benchmark --agents all,<RL Zoo run>" bash -c '
   halfcar-gym benchmark --quick --suite random-faults --periods 0.01 --policies passive,lqr,rbf_fosmc_ftc \
       --agents all,logs/ppo/halfcar_gym-HalfCarBench-v0_1 --no-progress --out zoo-bench > zoo-bench.txt
-  grep -q "| ppo/halfcar_gym-HalfCarBench-v0_1 |" zoo-bench.txt && grep -q "| ppo-force-curriculum |" zoo-bench.txt'
+  grep -q "| ppo/halfcar_gym-HalfCarBench-v0_1 |" zoo-bench.txt && grep -q "| ppo-force-road-curriculum |" zoo-bench.txt'
 
 # The examples a user copies (those without Ray), in their smoke setting.
 for ex in train_and_benchmark own_controller record_video bc_from_dataset; do

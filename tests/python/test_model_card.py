@@ -84,6 +84,7 @@ def rows(tmp_path):
         _row("me", "random-faults", "bias", 0.80, 0.05, change=-9.5, change_half=5.7, n=3),
         _row("lqr", "random-faults", "stuck", 1.05, 0.1, n=3),
         _row("me", "random-faults", "*", 0.5, 0.1) | {"period": 0.002},  # another period: not this agent's
+        _row("me", "random-faults", "*", 61.25, 4.5) | {"metric": "score"},
     ]
     path = tmp_path / "benchmark.csv"
     with open(path, "w", newline="") as f:
@@ -94,9 +95,11 @@ def rows(tmp_path):
 
 
 def test_card_reports_the_scores_at_the_agents_period(rows):
-    text = model_card.card("me", META, rows)
+    text = model_card.card("me", META, rows, role="the best agent on something")
+    assert "Why it ships: the best agent on something." in text
+    assert "Why it ships" not in model_card.card("me", META, rows)
     assert (
-        "| random-faults | 18 | 0.891 ± 0.089 | 0.869 ± 0.050 | 0.958 ± 0.040 | -2.3 % ± 6.1 | "
+        "| random-faults | 18 | 0.891 ± 0.089 | 0.869 ± 0.050 | 0.958 ± 0.040 | 61.2 ± 4.5 | -2.3 % ± 6.1 | "
         "1.040 ± 0.060 | "
         "0.930 ± 0.040 | 0.950 ± 0.050 | 0.906 ± 0.035 |" in text
     )

@@ -69,12 +69,12 @@ def _csv(path):
 def test_benchmark_quick_ray_equals_local(local_ray, tmp_path):
     args = ["benchmark", "--quick", "--duration", "1", "--periods", "0.01", "--no-figures", "--no-progress",
             "--policies", "passive,lqr,rbf_fosmc_ftc,rbf_gain,const_gain",
-            "--agents", "ppo-force-sensors-curriculum,ppo-gain-curriculum"]  # fmt: skip
+            "--agents", "ppo-force-road-curriculum,ppo-gain-healthy"]  # fmt: skip
     assert cli.main([*args, "--out", str(tmp_path / "local")]) == 0
     assert cli.main([*args, "--out", str(tmp_path / "ray"), "--executor", "ray"]) == 0
     local, remote = _csv(tmp_path / "local" / "benchmark.csv"), _csv(tmp_path / "ray" / "benchmark.csv")
     assert len(local) > 100 and local == remote
-    assert {r["policy"] for r in local} >= {"passive", "ppo-force-sensors-curriculum", "rbf_gain"}
+    assert {r["policy"] for r in local} >= {"passive", "ppo-force-road-curriculum", "rbf_gain"}
 
     def summary(run):  # all but the wall time
         return re.sub(r"[0-9.]+ s wall", "", (tmp_path / run / "summary.md").read_text())

@@ -61,7 +61,15 @@ def test_add_scores_pairs_runs_by_car():
         _run("passive", 1.0, 0, "bias_only", "bias"),
         _run("lqr", 0.8, 0, "bias_only", "bias"),
     ]
+    # The rough roads' healthy cars: nmpc, stronger than lqr there, is the reference when run.
+    runs += [
+        {**_run("passive", 1.0, 0), "suite": "rough-roads"},
+        {**_run("lqr", 0.8, 0), "suite": "rough-roads"},
+        {**_run("nmpc", 0.75, 0), "suite": "rough-roads"},
+    ]
     refs = scores.add_scores(runs)
+    assert runs[-2]["score"] == pytest.approx(80.0) and runs[-1]["score"] == pytest.approx(100.0)
+    assert refs.pop((0.01, "rough-roads", "s")) == "nmpc"
     by = {(r["policy"], r["scenario"], r["seed"]): r["score"] for r in runs}
     assert by[("agent", "s", 0)] == pytest.approx(50.0)
     assert by[("agent", "s", 1)] == pytest.approx(50.0)  # paired: the same car's passive and lqr

@@ -2,8 +2,10 @@
 
     >>> import gymnasium, halfcar_gym
     >>> halfcar_gym.agents.list()
-    ['ppo-force-curriculum', 'ppo-force-curriculum-forcesensor', ...]
-    >>> agent = halfcar_gym.agents.load("ppo-force-curriculum")
+    ['bc-nmpc-residual-lqg-rough', 'bc-nmpc-residual-lqr-rough', 'ppo-force-healthy', ...]
+    >>> halfcar_gym.agents.role("ppo-force-road-curriculum")   # why it ships (the curated zoo)
+    'the best agent that learns the whole law under random faults without being told them'
+    >>> agent = halfcar_gym.agents.load("ppo-force-road-curriculum")
     >>> env = gymnasium.make_vec(agent.env_id, num_envs=8,
     ...                          vectorization_mode="vector_entry_point", **agent.env_kwargs)
     >>> obs, _ = env.reset(seed=0)
@@ -22,7 +24,9 @@
   (``best_model.zip``, a checkpoint) loads that model with the run's settings.
 
 A run trained with observation normalisation loads only with its ``vecnormalize.pkl``; every file
-that is missing or cannot be read gives a ValueError naming it. Loading needs stable-baselines3
+that is missing or cannot be read gives a ValueError naming it. The shipped agents are a curated
+zoo of at most 12 (:mod:`.roles`): each is the best shipped agent on one thing its model card
+names. Loading needs stable-baselines3
 (the ``rl`` extra: ``pip install 'halfcar-gym[rl]'``).
 """
 
@@ -40,7 +44,9 @@ from typing import Any
 
 import numpy as np
 
-__all__ = ["Agent", "list", "load"]
+from .roles import ROLES, role
+
+__all__ = ["ROLES", "Agent", "list", "load", "role"]
 
 _DATA = "data"
 _INFERENCE_ONLY = {"learning_rate": 0.0, "lr_schedule": lambda _: 0.0, "clip_range": lambda _: 0.0}

@@ -4,7 +4,9 @@ columns are, so that a rougher road, which raises every cost, cancels).
 
 The reference is :data:`SCORE_REFERENCE`, ``lqr_fault_aware``: the optimum for the linearised car,
 told the true faults (privileged: a bound, not a rival); on a healthy car it is ``lqr`` itself,
-and ``lqr`` stands in for it on healthy scenarios where it was not run. A run whose reference
+and ``lqr`` stands in for it on healthy scenarios where it was not run. A suite where the linear
+optimum is not the strongest reference names its own (:data:`SUITE_REFERENCES`: ``nmpc`` on the
+rough roads' healthy cars, when it was run; there ``lqr`` scores below 100). A run whose reference
 gains less than :data:`MIN_GAIN` of passive's cost (no headroom: a stuck actuator, where the told
 optimum is no better than passive) has no score (NaN), and the means leave it out.
 """
@@ -20,6 +22,8 @@ from .entries import OPTIMUM, PASSIVE
 
 #: The score's 100: the optimum told the faults (``lqr`` on a healthy car).
 SCORE_REFERENCE = "lqr_fault_aware"
+#: Healthy-car references stronger than the linear optimum, per suite, tried first.
+SUITE_REFERENCES: dict[str, tuple[str, ...]] = {"rough-roads": ("nmpc",)}
 #: The runs' and tidy rows' name of the score.
 SCORE = "score"
 #: A run whose reference gains less than this fraction of passive's cost has no score.
@@ -45,7 +49,9 @@ def add_scores(runs: list[dict[str, Any]]) -> dict[tuple[float, str, str], str]:
     for r in runs:
         task = (float(r["period"]), r["suite"], r["scenario"])
         car = (*task, r["seed"])
-        names = [SCORE_REFERENCE] + ([OPTIMUM] if r["fault_kind"] == "none" else [])
+        healthy = r["fault_kind"] == "none"
+        names = [*(SUITE_REFERENCES.get(r["suite"], ()) if healthy else ()), SCORE_REFERENCE]
+        names += [OPTIMUM] if healthy else []
         ref = next((n for n in names if (*car, n) in cost), None)
         p = cost.get((*car, PASSIVE))
         if ref is None or p is None:
