@@ -86,12 +86,12 @@ METRICS: tuple[str, ...] = (*INDICATORS, "body_acc_wk", "travel_hits", "peak_for
 ENV_METRICS: tuple[str, ...] = (*METRICS, "cost")
 
 #: How the Wk RMS of env runs (``body_acc_wk`` of :func:`run_env`) relates to ``simulate``'s, as
-#: measured by ``scripts/wk_control_rate.py`` (paper-healthy, class B at 60 km/h, 10 s, seeds 0-4).
+#: measured by ``scripts/results/wk_control_rate.py`` (paper-healthy, class B at 60 km/h, 10 s, seeds 0-4).
 WK_CONTROL_RATE_NOTE = (
     "Wk body_acc of env runs is the ISO 2631-1 Wk-weighted RMS of the body acceleration sampled "
     "once per control period (the env's info), not at the 1 ms plant step as in simulate. Against "
     "simulate's value on the same car, road and controller (paper-healthy, 10 s, seeds 0-4, "
-    "scripts/wk_control_rate.py) the mean difference is -0.02 % (passive), -1.4 % (lqr) and "
+    "scripts/results/wk_control_rate.py) the mean difference is -0.02 % (passive), -1.4 % (lqr) and "
     "+0.6 % (rbf_fosmc_ftc) at 2 ms, and -1.1 % (passive), -2.5 % (rbf_fosmc_ftc) and -10.9 % "
     "(lqr; worst seed -11.7 %) at 10 ms, where samples at the ends of the control periods miss the "
     "acceleration steps of the held actuator force (unweighted, those samples read 9.2 % low for "

@@ -213,7 +213,7 @@ def test_effort_scale_weighs_the_designs_effort_only():
 
 
 def test_a_cautious_optimum_pays_less_on_stuck_actuators_and_more_elsewhere():
-    """The frontier of scripts/stuck_tradeoff.py on 192 cars: the fault-aware optimum designed
+    """The frontier of scripts/results/stuck_tradeoff.py on 192 cars: the fault-aware optimum designed
     for 3000 × the effort weight commands less force, so a stuck actuator freezes at less and the
     car pays less (paired, both actuators stuck), while healthy it pays more than the optimum."""
     stuck = {"action_mode": "force", "faults": hg.FaultSampler(kinds=["stuck"], failure_probability=1.0)}

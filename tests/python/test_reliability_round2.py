@@ -353,7 +353,7 @@ FAULTS = {
 
 @pytest.mark.parametrize("controller", hg.CONTROLLER_NAMES)
 def test_every_controller_stays_finite_under_every_fault_kind(controller):
-    # CI-sized (120 s each at the 1 ms default); scripts/long_run.py runs the full hour
+    # CI-sized (120 s each at the 1 ms default); scripts/reliability/long_run.py runs the full hour
     # (docs/reliability.md).
     for fault, make in FAULTS.items():
         r = hg.simulate(controller, duration=120.0, fault=None if make is None else make(), record=False)

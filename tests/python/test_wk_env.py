@@ -1,6 +1,6 @@
 """ISO 2631-1 Wk-weighted body acceleration in env runs: the native WkFilterBank weights a sine by
 the analytic Wk gain, and the benchmark's Wk RMS (body acceleration sampled once per control
-period) agrees with simulate's plant-rate value within the tolerance scripts/wk_control_rate.py
+period) agrees with simulate's plant-rate value within the tolerance scripts/results/wk_control_rate.py
 measured."""
 
 import math
@@ -66,7 +66,7 @@ def test_bank_mask_reset_and_validation():
     assert hg.wk_gain(1.0, 0.01) == pytest.approx(0.482, rel=1e-2)
 
 
-#: |benchmark Wk RMS / simulate's - 1| measured by scripts/wk_control_rate.py (paper-healthy, 10 s,
+#: |benchmark Wk RMS / simulate's - 1| measured by scripts/results/wk_control_rate.py (paper-healthy, 10 s,
 #: seeds 0-4), rounded up: at 10 ms passive 1.23 %, lqr 11.7 %; at 2 ms passive 0.03 %, lqr 1.48 %.
 TOLERANCE = {("passive", 0.01): 0.015, ("lqr", 0.01): 0.125, ("passive", 0.002): 0.002, ("lqr", 0.002): 0.02}
 

@@ -2,7 +2,7 @@
 cost / ``lqr`` on the same cars and the solve time per car and period, for each horizon × step
 (× terminal cost on or off), on a rough road of the nonlinear car and on the linear car.
 
-    python scripts/mpc_horizon_study.py [--cars 4] [--duration 2]
+    python scripts/performance/mpc_horizon_study.py [--cars 4] [--duration 2]
 
 Cars on seeds 880000 + i; the benchmark env (10 ms control, benchmark reward).
 """

@@ -3,8 +3,8 @@ severity 1), domain randomisation (road class and speed, masses, inertia, stiffn
 limit) and random actions (some beyond the clip range), sampling the resident memory (RSS) and
 the step rate as it goes, and checking every observation and reward for finiteness.
 
-    .venv/bin/python scripts/soak.py                     # 10^7 env steps over 1024 cars
-    .venv/bin/python scripts/soak.py --steps 1e6 --threads 1 --json soak.json
+    .venv/bin/python scripts/reliability/soak.py                     # 10^7 env steps over 1024 cars
+    .venv/bin/python scripts/reliability/soak.py --steps 1e6 --threads 1 --json soak.json
 
 It also takes a snapshot (``get_state``) every ``--snapshot-every`` vector steps and restores it
 into a copy every other time, so that the snapshot path is soaked too. Exits non-zero if an

@@ -5,7 +5,7 @@ Cases: ``simulate`` of 10⁹ s (passive, lqr, rbf_fosmc_ftc every 1 ms and every
 callable) and one vector step of 2¹⁹ cars on one thread (about 1.5 s of work in one call, so the
 signal lands inside the step; the env is then closed, as the message says).
 
-    .venv/bin/python scripts/ctrl_c_latency.py [--repeat 3] [--vector-cars 524288]
+    .venv/bin/python scripts/reliability/ctrl_c_latency.py [--repeat 3] [--vector-cars 524288]
 """
 
 from __future__ import annotations

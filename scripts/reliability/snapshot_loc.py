@@ -3,8 +3,8 @@ other files, every function named save/load/save_state/load_state/snapshot/from_
 mismatch and every type (and impl) named ``*Snapshot`` or ``*Snapshots``, each with its doc
 comment and attributes.
 
-    python3 scripts/snapshot_loc.py src
-    git archive 32174e4 src | tar -x -C /tmp/old && python3 scripts/snapshot_loc.py /tmp/old/src
+    python3 scripts/reliability/snapshot_loc.py src
+    git archive 32174e4 src | tar -x -C /tmp/old && python3 scripts/reliability/snapshot_loc.py /tmp/old/src
 """
 
 from __future__ import annotations

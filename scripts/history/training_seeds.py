@@ -1,7 +1,7 @@
 """Spread over training seeds: every ``runs/<name>-s<seed>`` of the shipped agents' recipes on the
 benchmark suites at the main period, beside passive, lqr and rbf_fosmc_ftc on the same runs.
 
-    .venv/bin/python scripts/training_seeds.py [--runs runs] [--quick]
+    .venv/bin/python scripts/history/training_seeds.py [--runs runs] [--quick]
 
 Prints, per recipe and suite, each seed's cost / passive and the mean ± 95 % CI over seeds
 (Student t), and each seed's wall time; the runs come from ``bash agents/train_shipped.sh``.

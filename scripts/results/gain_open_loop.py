@@ -8,7 +8,7 @@ road and the fault known in advance, so no scheduler of that action set can do b
 road. Cells: mean over roads of cost / passive cost of the same road ± the 95 % t interval;
 ``Δ rbf``: the paired difference to ``rbf_gain`` on the same roads.
 
-    .venv/bin/python scripts/gain_open_loop.py --json benchmark-results/gain_open_loop.json
+    .venv/bin/python scripts/results/gain_open_loop.py --json benchmark-results/gain_open_loop.json
 """
 
 from __future__ import annotations

@@ -1,6 +1,6 @@
 """The measurements behind the benchmark env's settings (docs/api.md, "The benchmark envs").
 
-    .venv/bin/python scripts/benchmark_env_design.py          # about 20 s
+    .venv/bin/python scripts/history/benchmark_env_design.py          # about 20 s
 
 1. Reward weights: the full-state LQR, designed on each candidate reward, against passive on the
    same cars (its cost ratio, and what it does to each indicator): v0's default weights let the

@@ -4,8 +4,8 @@ under each fault kind (gain, bias, stuck, dead, intermittent, drift; from t = 1 
 control period of ``simulate`` (every 1 ms plant step) and at the env's 10 ms. A run passes when
 it never leaves physical bounds (``diverged_at is None``) and its six RMS indicators are finite.
 
-    .venv/bin/python scripts/long_run.py                    # the full hour (about 5 min here)
-    .venv/bin/python scripts/long_run.py --duration 300 --markdown docs-table.md
+    .venv/bin/python scripts/reliability/long_run.py                    # the full hour (about 5 min here)
+    .venv/bin/python scripts/reliability/long_run.py --duration 300 --markdown docs-table.md
 
 Prints one line per run and a Markdown table; exits non-zero if any run failed.
 """

@@ -2,7 +2,7 @@
 (each kind, front and rear), both stuck, random faults and healthy cars, on the same held-out
 cars (benchmark env, force mode, 10 ms, 5 s runs, fault from t = 1 s, seeds 880000+).
 
-    .venv/bin/python scripts/fault_tolerance_table.py [--cars 16] [--gain] [--agents a,b,...|DIR,...]
+    .venv/bin/python scripts/results/fault_tolerance_table.py [--cars 16] [--gain] [--agents a,b,...|DIR,...]
 
 Prints a Markdown table (mean of the paired ratios cost / passive) and, for ``lqg_ftc`` against
 ``lqr_fault_aware`` (told the faults) and ``rbf_fosmc_ftc``, the paired difference with its 95 % CI

@@ -7,7 +7,7 @@ mean over road seeds 900..915 (the tuning seeds), healthy and with both actuator
 effectiveness (the paper's fault). Gains are set through an explicit ``k_max``, so the table does
 not depend on the default band it justifies.
 
-    .venv/bin/python scripts/gain_band.py
+    .venv/bin/python scripts/results/gain_band.py
 """
 
 from __future__ import annotations

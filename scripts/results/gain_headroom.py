@@ -9,7 +9,7 @@ paper-healthy and paper-fault, ``--cars-random`` per scenario of random-faults (
 Cells: mean over cars of cost / passive cost of the same car, ± the 95 % t interval; ``Δ rbf``:
 the paired difference to ``rbf_gain`` on the same cars (negative = better), ± its 95 % interval.
 
-    .venv/bin/python scripts/gain_headroom.py --out docs/gain_headroom.md
+    .venv/bin/python scripts/results/gain_headroom.py --out docs/gain_headroom.md
 
 The agents that left the curated zoo are read from their training runs (``runs/<name>-s0``, made
 by ``make agents``); the shipped ones by name.

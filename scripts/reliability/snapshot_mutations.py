@@ -8,8 +8,8 @@ that loads is then compared against the original for 50 steps: identical behavio
 harmless, anything else as a silent load (a mutated pickle that unpickles to some other object
 than an env, e.g. None, is counted apart). Exits non-zero on any silent load.
 
-    .venv/bin/python scripts/snapshot_mutations.py --count 1000
-    .venv/bin/python scripts/snapshot_mutations.py --count 300 --pickles
+    .venv/bin/python scripts/reliability/snapshot_mutations.py --count 1000
+    .venv/bin/python scripts/reliability/snapshot_mutations.py --count 300 --pickles
 """
 
 from __future__ import annotations

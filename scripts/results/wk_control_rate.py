@@ -2,7 +2,7 @@
 benchmark's env runs compute, halfcar_gym.evaluate with WkFilterBank) is from simulate's value at
 the 1 ms plant step, on the same car, road, seed and controller.
 
-    PYTHONPATH=envs .venv/bin/python scripts/wk_control_rate.py [--seeds 5] [--duration 10]
+    PYTHONPATH=envs .venv/bin/python scripts/results/wk_control_rate.py [--seeds 5] [--duration 10]
 
 Prints, per controller and control period, the mean and the largest relative error (env / simulate
 - 1) over the seeds; the same for the unweighted body-acceleration RMS of the samples taken once

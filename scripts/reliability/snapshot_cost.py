@@ -6,8 +6,8 @@ that every memory holds data), then snapshotted ``--repeat`` times. Prints one l
 size: core bytes, whole-dict pickle bytes, and the medians (ms) of ``get_state``/``set_state`` of
 the Rust core (``VecCore``, the bytes alone) and of the env (the dict with the Python side).
 
-    .venv/bin/python scripts/snapshot_cost.py
-    .venv/bin/python scripts/snapshot_cost.py --repeat 50 --cars 1 256
+    .venv/bin/python scripts/reliability/snapshot_cost.py
+    .venv/bin/python scripts/reliability/snapshot_cost.py --repeat 50 --cars 1 256
 """
 
 from __future__ import annotations

@@ -3,7 +3,7 @@ family, lqg, the paper's fault-tolerant controller and the shipped force-mode ag
 on the nonlinear and the linear plant (ksn = csn = 0, the plant the LQR designs are optimal for),
 and under random faults; the Riccati prediction of lqr's cost on the linear plant; design times.
 
-    .venv/bin/python scripts/optimum_table.py [--cars 16] [--fault-cars 48] [--no-agents]
+    .venv/bin/python scripts/results/optimum_table.py [--cars 16] [--fault-cars 48] [--no-agents]
 
 Setting: ``halfcar_gym/HalfCarBench-v0`` (10 ms control, balanced reward), class B at 60 km/h,
 5 s, seeds 3000+ (healthy) and 3500+ (faults, ``FaultSampler(severity=1.0)``), used by no

@@ -6,7 +6,7 @@ per-step cost (−reward, over all steps and cars), the six RMS indicators of ``
 at the last step and the RMS delivered force (``info["force"]`` once per control period, both
 actuators), mean over cars; and the ratio of lqr's cost to passive's.
 
-Usage: .venv/bin/python scripts/lqr_yardstick.py [--cars 10] [--duration 10]
+Usage: .venv/bin/python scripts/history/lqr_yardstick.py [--cars 10] [--duration 10]
        [--periods 0.001,0.002,0.005,0.01] [--fault-period 0.002]
 """
 

@@ -2,7 +2,7 @@
 passive of the references, the nonlinear MPC and agents on held-out cars, per road, with paired
 95 % CIs, and each policy's paired change against ``lqr`` (and ``nmpc``) on every road.
 
-    python scripts/rough_tier_table.py --agents runs/ppo-force-residual-lqr-rough-s0 [--cars 16]
+    python scripts/results/rough_tier_table.py --agents runs/ppo-force-residual-lqr-rough-s0 [--cars 16]
 
 Every policy drives the same cars (seeds 880000 + i, never used in training) for ``--duration``
 s on each road of ``--roads`` (``<class>-<km/h>``); the benchmark env (10 ms control, benchmark

@@ -2,7 +2,7 @@
 rbf_fosmc_ftc and passive on the benchmark env with the nonlinear spring and damper terms
 switched off (``ksn = csn = 0``: the plant lqr is designed for) and with them on.
 
-    .venv/bin/python scripts/agent_linear_plant.py [--agent ppo-force-healthy] [--cars 16]
+    .venv/bin/python scripts/history/agent_linear_plant.py [--agent ppo-force-healthy] [--cars 16]
 
 Class B at 60 km/h, seeds 2000.. (never used by training or the suites), 5 s, healthy; cost =
 mean −reward per control period, as a ratio to passive on the same cars.

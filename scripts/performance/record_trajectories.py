@@ -5,7 +5,7 @@ Each configuration is stepped 150 times with fixed random actions (or a referenc
 on a rough road, so that terminations, truncations and autoresets happen; observations, rewards,
 the terminated/truncated flags and every info key are stored.
 
-Run ``.venv/bin/python scripts/record_trajectories.py --out /tmp/before.npz`` before a change and
+Run ``.venv/bin/python scripts/performance/record_trajectories.py --out /tmp/before.npz`` before a change and
 ``--out /tmp/after.npz --compare /tmp/before.npz`` after it: the second prints one line per
 configuration and exits 1 unless every array is identical byte for byte.
 """

@@ -1,7 +1,7 @@
 """Measurements behind docs/scaling.md.
 
-    .venv/bin/python scripts/ray_scaling.py benchmark [--quick]   # a two-node Ray on loopback
-    .venv/bin/python scripts/ray_scaling.py rllib [--iterations 4] # RLlib vs SB3 sampling
+    .venv/bin/python scripts/scaling/ray_scaling.py benchmark [--quick]   # a two-node Ray on loopback
+    .venv/bin/python scripts/scaling/ray_scaling.py rllib [--iterations 4] # RLlib vs SB3 sampling
 
 ``benchmark``: starts a Ray head of 1 CPU on 127.0.0.1 with ``ray start`` and times
 ``halfcar-gym benchmark --executor ray`` against it; adds a worker node of 1 CPU on 127.0.0.2

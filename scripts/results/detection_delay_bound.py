@@ -5,7 +5,7 @@ policies advance every step on the same cars, so the switch hands over a warm co
 own delay. Same cases, cars, seeds and cost as ``fault_tolerance_table.py`` (the fault from
 t = 1 s; random faults left out, their onsets differ per car).
 
-    .venv/bin/python scripts/detection_delay_bound.py [--cars 16] [--delays 0,0.05,0.1,0.2,0.5]
+    .venv/bin/python scripts/results/detection_delay_bound.py [--cars 16] [--delays 0,0.05,0.1,0.2,0.5]
 
 Prints a Markdown table of cost / passive (mean of the paired ratios over cars).
 """

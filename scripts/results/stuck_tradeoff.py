@@ -2,7 +2,7 @@
 designed for a heavier effort weight (``lqr_effort_scale`` k: the design's effort weight times k,
 the env's reward unchanged), on the benchmark env's cars.
 
-    .venv/bin/python scripts/stuck_tradeoff.py [--scales 1 100 300 1000 3000 10000] [--agents A,B]
+    .venv/bin/python scripts/results/stuck_tradeoff.py [--scales 1 100 300 1000 3000 10000] [--agents A,B]
 
 A stuck actuator freezes the force it delivered at the onset, and the static deflection that
 force leaves at its corner cannot be removed (docs/results.md, "Stuck actuators"); what a

@@ -3,7 +3,7 @@ episode's cost, for the optimum, the fault-aware optimum, lqg, rbf_fosmc_ftc, pa
 force-mode shipped agents, on the same cars (benchmark env, ``FaultSampler(kinds=["stuck"])``,
 48 cars, seeds 3600+, 5 s).
 
-    .venv/bin/python scripts/stuck_analysis.py [--cars 48] [--no-agents]
+    .venv/bin/python scripts/results/stuck_analysis.py [--cars 48] [--no-agents]
 
 Prints cost / passive (paired, mean ± 95 % CI), the mean |frozen force| (N) and the slope of the
 cost against it (least squares over cars).

@@ -2,7 +2,7 @@
 two-sided gain (docs/model.md): a thin call to :func:`halfcar_gym.evaluate.evaluate`, mean ± 95 %
 CI (Student t) over seeds.
 
-Usage: .venv/bin/python scripts/passive_figures.py [--seeds 10] [--duration 20]
+Usage: .venv/bin/python scripts/model/passive_figures.py [--seeds 10] [--duration 20]
 """
 
 import argparse
