@@ -157,5 +157,11 @@ def test_aggregates_over_tasks_and_training_seeds(small_result, tmp_path):
     assert agg.improvement["zero"][0] == pytest.approx(0.0)  # zero force never beats lqg
     md = aggregates.markdown(agg)
     assert "| zero | 6 |" in md and "IQM" in md
+    with aggregates.write_csv(agg, tmp_path / "agg.csv").open() as f:
+        rows = list(csv.DictReader(f))
+    assert list(rows[0]) == list(aggregates.AGGREGATES_COLUMNS)
+    iqm = {r["policy"]: r for r in rows if r["metric"] == "IQM"}
+    assert float(iqm["lqr_fault_aware"]["estimate"]) == pytest.approx(100.0) and iqm["zero"]["runs"] == "6"
+    assert [r["metric"] for r in rows if r["policy"] == "zero"][-1] == "P(better than lqg)"
     pytest.importorskip("matplotlib")
     assert aggregates.plot(agg, tmp_path / "agg.png").read_bytes()[:4] == b"\x89PNG"

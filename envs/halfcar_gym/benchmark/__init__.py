@@ -71,7 +71,7 @@ probability of improvement of each agent over ``lqg``; runs named ``<name>-s<see
 
 Output (:func:`write`): ``benchmark.csv`` (tidy rows, :data:`CSV_COLUMNS`, SI units),
 ``runs.csv`` (every run's cost and score with its group and training seed,
-:data:`~.aggregates.RUNS_COLUMNS`: to recompute the aggregates), ``aggregates.md`` and
+:data:`~.aggregates.RUNS_COLUMNS`: to recompute the aggregates), ``aggregates.md``, ``aggregates.csv`` and
 ``aggregates.png`` (the rliable table and figure; needs rliable, the ``bench`` extra),
 ``table_<suite>_<P>ms.md`` per period × suite, ``kinds_<suite>_<P>ms.md`` (by fault kind),
 ``summary.md`` (all of them, with notes: in the quick setting the measured CI half-widths, see

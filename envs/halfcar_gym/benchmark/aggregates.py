@@ -257,6 +257,35 @@ def markdown(agg: Aggregates) -> str:
     return "\n".join(lines) + "\n"
 
 
+#: The aggregates' CSV columns: one row per group and metric.
+AGGREGATES_COLUMNS: tuple[str, ...] = ("policy", "kind", "runs", "metric", "estimate", "low", "high")
+
+
+def write_csv(agg: Aggregates, path: str | Path) -> Path:
+    """The aggregate table as CSV: a row per group and metric (:data:`METRIC_NAMES`, then
+    ``P(better than <comparator>)`` for the agents), point estimate and 95 % interval."""
+    path = Path(path)
+    with path.open("w", newline="", encoding="utf-8") as f:
+        w = csv.writer(f, lineterminator="\n")
+        w.writerow(AGGREGATES_COLUMNS)
+        for g in sorted(agg.point, key=lambda g: -agg.point[g][0]):
+            kind, runs = ("agent" if g in agg.agents else "controller"), agg.scores[g].shape[0]
+            for i, metric in enumerate(METRIC_NAMES):
+                lo, hi = agg.interval[g][0][i], agg.interval[g][1][i]
+                w.writerow([g, kind, runs, metric, f"{agg.point[g][i]:.4f}", f"{lo:.4f}", f"{hi:.4f}"])
+            if g in agg.improvement:
+                w.writerow(
+                    [
+                        g,
+                        kind,
+                        runs,
+                        f"P(better than {agg.comparator})",
+                        *(f"{v:.4f}" for v in agg.improvement[g]),
+                    ]
+                )
+    return path
+
+
 def caption(agg: Aggregates) -> str:
     n_seeds = len(agg.seeds)
     return (

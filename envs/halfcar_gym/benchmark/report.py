@@ -421,7 +421,7 @@ def write(result: BenchmarkResult, out: str | Path, *, figures: bool = True) -> 
     if agg is not None:
         path = out / "aggregates.md"
         path.write_text(aggregates.markdown(agg), encoding="utf-8")
-        paths.append(path)
+        paths += [path, aggregates.write_csv(agg, out / "aggregates.csv")]
         if figures:
             paths.append(aggregates.plot(agg, out / "aggregates.png"))
     (out / "summary.md").write_text(result.summary(agg), encoding="utf-8")
