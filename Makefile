@@ -2,7 +2,7 @@
 # Both set up everything on a fresh machine: a venv in .venv with the package built by maturin.
 PY      := .venv/bin/python
 VENV    := VIRTUAL_ENV=$(CURDIR)/.venv PATH=$(CURDIR)/.venv/bin:$(PATH)
-EXTRAS  ?= test,rl,bench,ray,video,mpc,datasets,docs
+EXTRAS  ?= test,rl,bench,ray,video,mpc,datasets,docs,sbx
 
 .PHONY: demo test lint docs rust-test py-test build wheel wheel-smoke bench paper benchmark agents clean
 

@@ -480,6 +480,10 @@ def fdi_cmd(args: argparse.Namespace) -> int:
 
 #: ``--algo`` choices (halfcar_gym.training.ALGOS; repeated so that --help needs no import).
 TRAIN_ALGOS = ("ppo", "ppo_lstm", "sac", "td3", "tqc")
+#: ``--backend`` choices (halfcar_gym.training.BACKENDS).
+TRAIN_BACKENDS = ("sb3", "sbx")
+#: Top-level modules of the sbx extra: a missing one gets that extra's install hint.
+_SBX_MODULES = ("sbx", "jax", "jaxlib", "flax", "optax", "tensorflow_probability")
 
 
 def _number(text: str) -> int | float | None:
@@ -518,7 +522,8 @@ def train_cmd(args: argparse.Namespace, argv: Sequence[str] | None) -> int:
     if args.out is not None:
         _check_out_dir(args.out)
     threads, source = training.learner_threads(args.threads)
-    print(f"torch threads: {threads}, {source} (--threads N to change)", flush=True)
+    which = "torch and XLA" if args.backend == "sbx" else "torch"
+    print(f"{which} threads: {threads}, {source} (--threads N to change)", flush=True)
     result = training.train(
         args.algo,
         args.action_mode,
@@ -537,11 +542,12 @@ def train_cmd(args: argparse.Namespace, argv: Sequence[str] | None) -> int:
         progress=not args.no_progress,
         command=shlex.join(["halfcar-gym", *(sys.argv[1:] if argv is None else argv)]),
         threads=args.threads,
+        backend=args.backend,
     )
     print(
-        f"trained {args.algo} ({args.action_mode} mode, faults {args.faults}, {args.roads} roads) for "
-        f"{result.meta.get('timesteps')} steps in {result.meta.get('wall_time_s')} s wall time; "
-        f"wrote {result.out}/"
+        f"trained {args.algo} with {args.backend} ({args.action_mode} mode, faults {args.faults}, "
+        f"{args.roads} roads) for {result.meta.get('timesteps')} steps in {result.meta.get('wall_time_s')} s "
+        f"wall time; wrote {result.out}/"
     )
     if result.meta.get("tensorboard_log"):
         print(f"TensorBoard logs: tensorboard --logdir {result.meta['tensorboard_log']}")
@@ -728,8 +734,9 @@ def _add_benchmark_parser(sub: Any) -> None:
         "--policies",
         default=None,
         help="comma-separated non-agent policies (default all: passive, skyhook, lqr, lqr_preview, "
-        "lqr_fault_aware, lqr_independent_road, lqg, smc, fosmc, rbf_fosmc, rbf_fosmc_ftc, gasmc, psftc, "
-        "rbf_gain, fosmc_lqr_damper, fosmc_lqr_fault_aware_damper, const_gain, const_gain_damper); "
+        "lqr_fault_aware, lqr_independent_road, lqg, lqg_ftc, smc, fosmc, rbf_fosmc, rbf_fosmc_ftc, gasmc, "
+        "psftc, rbf_gain, fosmc_lqr_damper, fosmc_lqr_fault_aware_damper, fosmc_lqg_ftc_damper, const_gain, "
+        "const_gain_damper); "
         "nmpc, the nonlinear MPC (the mpc extra; about 20 ms per car and period), only when named",
     )
     b.add_argument("--no-figures", action="store_true", help="tables and CSV only")
@@ -741,7 +748,8 @@ def _add_train_parser(sub: Any) -> None:
     """The ``train`` command's arguments."""
     t = sub.add_parser(
         "train",
-        help="train a stable-baselines3 agent on the benchmark env (needs the rl extra)",
+        help="train a stable-baselines3 (or, --backend sbx, SBX) agent on the benchmark env (needs the rl "
+        "extra)",
         description="Train an agent with halfcar_gym.training.train on the benchmark env "
         "(halfcar_gym/HalfCarBench-v0, or HalfCarGainBench-v0 in gain mode): hyper-parameters from the "
         "shipped <algo>.yml (RL Zoo format; halfcar-gym hyperparams prints where), model.zip, "
@@ -849,8 +857,17 @@ def _add_train_parser(sub: Any) -> None:
         "--threads",
         type=int,
         default=None,
-        help="torch's threads for the learner (default 1, or OMP_NUM_THREADS: two threads beside a busy "
-        "core ran 5x slower than one, docs/performance.md)",
+        help="the learner's threads: torch's, and with --backend sbx XLA's too (PJRT_NPROC) (default 1, "
+        "or OMP_NUM_THREADS: two torch threads beside a busy core ran 5x slower than one, "
+        "docs/performance.md)",
+    )
+    t.add_argument(
+        "--backend",
+        default="sb3",
+        choices=TRAIN_BACKENDS,
+        help="the learner: stable-baselines3 (torch, default), or sbx: SBX, the same algorithms in JAX "
+        "(ppo, sac, td3, tqc; policy_kwargs translated; needs the sbx extra: pip install "
+        "'halfcar-gym[sbx]')",
     )
     t.add_argument("--no-progress", action="store_true", help="no progress bar")
 
@@ -998,10 +1015,10 @@ def main(argv: Sequence[str] | None = None) -> int:
         print(f"halfcar-gym: error: {err}", file=sys.stderr)
         return 2
     except ImportError as err:
-        print(
-            f"halfcar-gym: error: {err} (install the extras: pip install 'halfcar-gym[rl,bench]')",
-            file=sys.stderr,
-        )
+        sbx = (getattr(err, "name", None) or "").partition(".")[0] in _SBX_MODULES
+        hint = "pip install 'halfcar-gym[sbx]'" if sbx else "pip install 'halfcar-gym[rl,bench]'"
+        message = err if hint in str(err) else f"{err} (install the extras: {hint})"
+        print(f"halfcar-gym: error: {message}", file=sys.stderr)
         return 2
     except OSError as err:  # a file or folder that cannot be read or written, a refused connection
         where = f": {err.filename!r}" if getattr(err, "filename", None) else ""

@@ -17,8 +17,12 @@
 * Fault curriculum (``faults="curriculum"``): a :class:`~halfcar_gym.FaultSampler` whose severity a
   :class:`~halfcar_gym.curriculum.FaultCurriculumCallback` raises linearly from 0 to 1 over the
   first third of training; ``exclude_kinds`` removes kinds (held-out fault kinds).
-* Written to ``out``: ``model.zip``, ``vecnormalize.pkl``, ``meta.json`` (command, algo, env id,
-  env kwargs, hyper-parameters, seed, steps, wall time, share of wall time spent in the env),
+* Backends: ``"sb3"`` (stable-baselines3 and sb3-contrib, torch) or ``"sbx"`` (SBX, ``sbx-rl``: the
+  same algorithms in JAX with SB3's API, the ``sbx`` extra; :data:`SBX_ALGOS`). SBX drives the same
+  env, wrappers and callbacks; the YAML's ``policy_kwargs`` are translated by
+  :func:`sbx_policy_kwargs`.
+* Written to ``out``: ``model.zip``, ``vecnormalize.pkl``, ``meta.json`` (command, algo, backend, env
+  id, env kwargs, hyper-parameters, seed, steps, wall time, share of wall time spent in the env),
   ``evaluations.npz`` (learning curve on the held-out evaluation cars), TensorBoard logs in ``tb/``
   and checkpoints in ``checkpoints/``.
 """
@@ -31,6 +35,7 @@ import math
 import platform
 import sys
 import time
+import warnings
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from importlib import resources
@@ -44,7 +49,9 @@ from ._core import FAULT_KIND_NAMES, DomainRandomisation, FaultSampler
 
 __all__ = [
     "ALGOS",
+    "BACKENDS",
     "EVAL_SEED_BASE",
+    "SBX_ALGOS",
     "TRAIN_SEED_BASE",
     "TrainResult",
     "algorithm_class",
@@ -52,6 +59,7 @@ __all__ = [
     "env_kwargs_to_json",
     "hyperparams_path",
     "load_hyperparams",
+    "sbx_policy_kwargs",
     "train",
     "writable_folder",
 ]
@@ -59,6 +67,24 @@ __all__ = [
 ALGOS = ("ppo", "ppo_lstm", "sac", "td3", "tqc")
 #: Algorithms of sb3-contrib (RL Zoo's names): ``ppo_lstm`` is ``RecurrentPPO``.
 CONTRIB_ALGOS = {"ppo_lstm": "RecurrentPPO", "tqc": "TQC"}
+#: Learners: stable-baselines3 (torch) or SBX (``sbx-rl``, JAX, the ``sbx`` extra).
+BACKENDS = ("sb3", "sbx")
+#: The algorithms SBX has among :data:`ALGOS` (no RecurrentPPO).
+SBX_ALGOS = ("ppo", "sac", "td3", "tqc")
+_SBX_INSTALL_HINT = "the sbx backend needs sbx-rl (JAX): pip install 'halfcar-gym[sbx]'"
+#: SB3 ``policy_kwargs`` that SBX's policy of each algorithm takes with the same meaning (SBX's
+#: ``ortho_init`` initialises only the action layer orthogonally; ``activation_fn`` is translated).
+SBX_POLICY_KEYS = {
+    "ppo": ("net_arch", "activation_fn", "log_std_init", "ortho_init"),
+    "sac": ("net_arch", "activation_fn", "n_critics"),
+    "td3": ("net_arch", "activation_fn", "n_critics"),
+    "tqc": ("net_arch", "activation_fn", "n_critics", "n_quantiles"),
+}
+#: SB3's gSDE settings of SAC and TQC, read only with ``use_sde``. SBX's actors output their log std
+#: and have no gSDE noise matrix: left out without ``use_sde`` (SB3 ignores them there too), refused with it.
+_SB3_GSDE_KEYS = ("log_std_init", "use_expln", "clip_mean", "full_std")
+#: torch activations (``nn.<name>``) and the flax.linen functions of the same formula and defaults.
+SBX_ACTIVATIONS = {"Tanh": "tanh", "ReLU": "relu", "ELU": "elu", "LeakyReLU": "leaky_relu", "SiLU": "silu"}
 #: Env settings an algorithm trains with in force mode unless ``env_kwargs`` says otherwise: the
 #: off-policy algorithms at ±750 N per unit action (their uniform warm-up and entropy target are
 #: set in action units; docs/api.md, ``action_scale``).
@@ -84,10 +110,27 @@ _ZOO_KEYS = (
 )
 
 
-def algorithm_class(algo: str) -> Any:
-    """The stable-baselines3 or sb3-contrib class of ``algo`` (RL Zoo's names, :data:`ALGOS`)."""
+def algorithm_class(algo: str, backend: str = "sb3") -> Any:
+    """The class of ``algo`` (RL Zoo's names, :data:`ALGOS`) in ``backend`` (:data:`BACKENDS`):
+    stable-baselines3's or sb3-contrib's, or SBX's (:data:`SBX_ALGOS`)."""
     if algo not in ALGOS:
         raise ValueError(f"algo = {algo!r}: expected one of {list(ALGOS)}")
+    if backend not in BACKENDS:
+        raise ValueError(f"backend = {backend!r}: expected one of {list(BACKENDS)}")
+    if backend == "sbx":
+        if algo not in SBX_ALGOS:
+            raise ValueError(
+                f"backend = 'sbx': SBX has no algo {algo!r}; with backend 'sbx', algo is one of "
+                f"{list(SBX_ALGOS)}"
+            )
+        try:
+            with warnings.catch_warnings():
+                # tfp-nightly (SBX's distributions) reads an attribute deprecated in jax 0.10.
+                warnings.filterwarnings("ignore", "jax.core.pytype_aval_mappings", DeprecationWarning)
+                import sbx
+        except ModuleNotFoundError as e:
+            raise ModuleNotFoundError(f"{_SBX_INSTALL_HINT} ({e})", name=e.name) from None
+        return getattr(sbx, algo.upper())
     if algo in CONTRIB_ALGOS:
         import sb3_contrib
 
@@ -203,6 +246,43 @@ def _algo_kwargs(hp: Mapping[str, Any]) -> dict[str, Any]:
         cls = NormalActionNoise if noise == "normal" else OrnsteinUhlenbeckActionNoise
         kw["action_noise"] = cls(mean=np.zeros(2), sigma=sigma)
     return kw
+
+
+def sbx_policy_kwargs(algo: str, policy_kwargs: Mapping[str, Any], use_sde: bool = False) -> dict[str, Any]:
+    """SB3 ``policy_kwargs`` of ``algo`` (torch activations, RL Zoo's ``nn.Tanh``) as SBX's policy
+    takes them: the keys of :data:`SBX_POLICY_KEYS` kept, ``activation_fn`` mapped to flax.linen
+    (:data:`SBX_ACTIVATIONS`), SAC's and TQC's gSDE keys left out without ``use_sde`` (unused by SB3
+    there too). Any other key, or a gSDE key with ``use_sde``, raises ValueError naming it."""
+    from torch import nn
+
+    out: dict[str, Any] = {}
+    for key, value in policy_kwargs.items():
+        if algo in ("sac", "tqc") and key in _SB3_GSDE_KEYS:
+            if use_sde:
+                raise ValueError(
+                    f"policy_kwargs {key} = {value!r}: a gSDE setting of SB3's {algo} (use_sde = True); "
+                    "SBX's actor outputs its log std and has no gSDE noise matrix, so it has no SBX "
+                    "equivalent: drop it from policy_kwargs (e.g. --params "
+                    "policy_kwargs:'dict(net_arch=[64, 64])') or set use_sde:false"
+                )
+            continue
+        if key not in SBX_POLICY_KEYS[algo]:
+            raise ValueError(
+                f"policy_kwargs {key} = {value!r}: no SBX equivalent for {algo} (backend 'sbx'); SBX's "
+                f"policy takes {list(SBX_POLICY_KEYS[algo])} of SB3's"
+            )
+        if key == "activation_fn":
+            name = next((n for n in SBX_ACTIVATIONS if value is getattr(nn, n)), None)
+            if name is None:
+                raise ValueError(
+                    f"policy_kwargs activation_fn = {value!r}: no flax equivalent known (backend 'sbx'); "
+                    f"expected one of {['nn.' + n for n in SBX_ACTIVATIONS]}"
+                )
+            import flax.linen
+
+            value = getattr(flax.linen, SBX_ACTIVATIONS[name])
+        out[key] = value
+    return out
 
 
 def _normalize_kwargs(value: Any) -> dict[str, Any] | None:
@@ -392,6 +472,7 @@ def train(
     verbose: int = 0,
     command: str | None = None,
     threads: int | None = None,
+    backend: str = "sb3",
 ) -> TrainResult:
     """Train ``algo`` on the benchmark env of ``action_mode`` and save it under ``out``.
 
@@ -408,8 +489,15 @@ def train(
         env_kwargs, hyperparams: overrides of the env's and the YAML's settings.
         eval_cars, eval_freq: the evaluation callback's held-out cars, and its period in env steps
             (default ``timesteps / 10``).
-        threads: torch's threads for the learner (default :func:`learner_threads`: 1, or
-            ``OMP_NUM_THREADS``).
+        threads: the learner's threads (default :func:`learner_threads`: 1, or ``OMP_NUM_THREADS``):
+            torch's; with ``backend="sbx"`` also XLA's CPU thread pool, through ``PJRT_NPROC``, which
+            XLA reads once, when JAX's CPU backend starts (the process's first JAX computation: a
+            later run in the same process keeps the first's count); compiling an update (once per
+            shape) uses other threads. ``XLA_FLAGS``' ``--xla_cpu_multi_thread_eigen=false
+            intra_op_parallelism_threads=N`` does not limit jaxlib 0.10's CPU runtime (measured: as
+            many busy threads as without it).
+        backend: ``"sb3"`` (stable-baselines3, torch) or ``"sbx"`` (SBX, JAX: :data:`SBX_ALGOS`, the
+            ``sbx`` extra; ``policy_kwargs`` translated by :func:`sbx_policy_kwargs`).
     """
     from stable_baselines3.common.callbacks import CallbackList, CheckpointCallback, EvalCallback
     from stable_baselines3.common.vec_env import VecMonitor, VecNormalize
@@ -421,6 +509,10 @@ def train(
     if seed < 0:
         raise ValueError(f"seed = {seed}: expected an integer >= 0")
     torch_threads, threads_reason = learner_threads(threads)
+    if backend == "sbx":
+        import os
+
+        os.environ["PJRT_NPROC"] = str(torch_threads)  # before JAX starts (sbx imports it)
     env_id = env_id_for(action_mode, roads)
     hp = {**load_hyperparams(algo, env_id, conf), **(hyperparams or {})}
     total = int(timesteps if timesteps is not None else hp.get("n_timesteps", 100_000))
@@ -429,9 +521,13 @@ def train(
     n_envs = int(hp.get("n_envs", 8))
     if n_envs < 1:
         raise ValueError(f"n_envs = {n_envs}: expected >= 1 (hyper-parameters)")
-    cls = algorithm_class(algo)
+    cls = algorithm_class(algo, backend)
     algo_kw = _algo_kwargs(hp)
     check_algo_kwargs(algo, cls, algo_kw, conf)
+    if backend == "sbx" and algo_kw.get("policy_kwargs"):
+        algo_kw["policy_kwargs"] = sbx_policy_kwargs(
+            algo, algo_kw["policy_kwargs"], bool(algo_kw.get("use_sde"))
+        )
     kw: dict[str, Any] = {"observe": observe}
     with_faults = faults == "curriculum"
     kw["observe_fault"] = with_faults if observe_fault is None else bool(observe_fault)
@@ -528,6 +624,7 @@ def train(
             end_kw.setdefault("damper_cancel_max", core.damper_cancel_max)
     meta = {
         "algo": algo,
+        "backend": backend,
         "env_id": env_id,
         "env_kwargs": env_kwargs_to_json({**spec_kw, **end_kw}),
         "action_mode": action_mode,
@@ -551,7 +648,8 @@ def train(
         "machine": f"{platform.machine()}, {_cores()} cores",
         "torch_threads": torch_threads,
         "torch_threads_from": threads_reason,
-        "versions": _versions(),
+        **({"xla_threads": torch_threads} if backend == "sbx" else {}),
+        "versions": _versions(backend),
     }
     (out / "meta.json").write_text(json.dumps(meta, indent=2, default=str) + "\n")
     venv.close()
@@ -622,8 +720,8 @@ def _progress_callback(total: int, evaluation: Any) -> Any:
 
 
 def learner_threads(requested: int | None = None) -> tuple[int, str]:
-    """torch's thread count for a training run and where it came from: ``requested`` if given,
-    else ``OMP_NUM_THREADS`` if set, else 1.
+    """The learner's thread count for a training run (torch's; with SBX also XLA's, see :func:`train`)
+    and where it came from: ``requested`` if given, else ``OMP_NUM_THREADS`` if set, else 1.
 
     One thread by default, measured (docs/performance.md, "Training threads"): on a 2-core
     machine two threads were up to 1.3 × faster than one when the machine was quiet and 5 ×
@@ -648,11 +746,12 @@ def _cores() -> int:
     return len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else (os.cpu_count() or 1)
 
 
-def _versions() -> dict[str, str]:
+def _versions(backend: str = "sb3") -> dict[str, str]:
     import importlib.metadata as md
 
     out = {}
-    for pkg in ("halfcar-gym", "stable-baselines3", "sb3-contrib", "torch", "gymnasium", "numpy"):
+    sbx = ("sbx-rl", "jax", "jaxlib", "flax", "optax") if backend == "sbx" else ()
+    for pkg in ("halfcar-gym", "stable-baselines3", "sb3-contrib", "torch", *sbx, "gymnasium", "numpy"):
         try:
             out[pkg] = md.version(pkg)
         except md.PackageNotFoundError:

@@ -3,8 +3,8 @@
 A thin call to :func:`halfcar_gym.evaluate.evaluate`: per case, mean ± 95 % CI (Student t) over
 seeds of the six RMS indicators, Wk-weighted body acceleration and peak force, and the paired
 improvement against passive on the same roads (positive = smaller than passive).
-Usage: .venv/bin/python scripts/controller/controller_figures.py [--seeds 10] [--duration 10] [--control-period 0.001]
-       [--controller-params '{"damper_cancel": 1}']
+Usage: .venv/bin/python scripts/controller/controller_figures.py [--seeds 10] [--duration 10]
+       [--control-period 0.001] [--controller-params '{"damper_cancel": 1}']
 """
 
 import argparse

@@ -97,6 +97,10 @@ def test_benchmark_help_says_what_quick_reduces(capsys):
     assert e.value.code == 0
     text = " ".join(capsys.readouterr().out.split())
     assert "--quick" in text and "5 s runs" in text and "one scenario per fault kind" in text
+    from halfcar_gym.benchmark.entries import DEFAULT_POLICIES
+
+    listed = text.split("default all:")[1].split(")")[0].replace(",", " ").split()
+    assert listed == list(DEFAULT_POLICIES)  # the help's list (written out, no import) is the real one
 
 
 def test_train_help_and_bad_algo(capsys):

@@ -90,8 +90,10 @@ def test_the_quick_benchmark_has_a_table_per_road():
     )  # fmt: skip
     table = result.roads_markdown(0.01, "rough-roads")
     head, _, *rows = table.strip().splitlines()
-    assert head == "| policy | mode | C 100 km/h | D 100 km/h | E 100 km/h |"
+    assert head == "| policy | mode | C 100 km/h | D 100 km/h | E 100 km/h | score (these roads) |"
     assert [r.split(" | ")[0] for r in rows] == ["| passive", "| lqr"]
-    lqr = [float(c.split(" ± ")[0]) for c in rows[1].strip("| ").split(" | ")[2:]]
-    assert all(0.5 < x < 1.0 for x in lqr)
+    *lqr, lqr_score = rows[1].strip("| ").split(" | ")[2:]
+    assert all(0.5 < float(c.split(" ± ")[0]) < 1.0 for c in lqr)
+    # without nmpc in the run, lqr is the healthy roads' reference: 100 by definition; passive 0
+    assert lqr_score == "100.0 ± 0.0" and rows[0].strip("| ").split(" | ")[-1] == "0.0 ± 0.0"
     assert "Healthy cost / passive by road (rough-roads" in result.summary()

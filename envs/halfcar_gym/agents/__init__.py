@@ -27,7 +27,9 @@ A run trained with observation normalisation loads only with its ``vecnormalize.
 that is missing or cannot be read gives a ValueError naming it. The shipped agents are a curated
 zoo of at most 12 (:mod:`.roles`): each is the best shipped agent on one thing its model card
 names. Loading needs stable-baselines3
-(the ``rl`` extra: ``pip install 'halfcar-gym[rl]'``).
+(the ``rl`` extra: ``pip install 'halfcar-gym[rl]'``), and a run trained with ``--backend sbx``
+(``"backend": "sbx"`` in meta.json; runs without the key are SB3's) SBX (``pip install
+'halfcar-gym[sbx]'``).
 """
 
 from __future__ import annotations
@@ -67,14 +69,21 @@ def list() -> builtins.list[str]:  # noqa: A001 - the issue's API name
     )
 
 
-def _algorithms(algo: str, where: str) -> Any:
-    from ..training import ALGOS, CONTRIB_ALGOS, algorithm_class
+def _algorithms(algo: str, backend: str, where: str) -> Any:
+    from ..training import ALGOS, BACKENDS, CONTRIB_ALGOS, SBX_ALGOS, algorithm_class
 
     if algo not in ALGOS:
         raise ValueError(f"{where}: algo = {algo!r}: expected one of {sorted(ALGOS)}")
+    if backend not in BACKENDS or (backend == "sbx" and algo not in SBX_ALGOS):
+        raise ValueError(
+            f"{where}: backend = {backend!r} with algo {algo!r}: expected one of {list(BACKENDS)} "
+            f"(sbx only with {list(SBX_ALGOS)})"
+        )
     try:
-        return algorithm_class(algo)
+        return algorithm_class(algo, backend)
     except ModuleNotFoundError as e:
+        if backend == "sbx":  # algorithm_class's message says how to install it
+            raise
         hint = (
             f"loading a {CONTRIB_ALGOS[algo]} agent needs sb3-contrib: pip install 'halfcar-gym[rl]'"
             if algo in CONTRIB_ALGOS
@@ -249,7 +258,7 @@ class Agent:
         self.env_id: str = meta["env_id"]
         self.action_mode: str = meta.get("action_mode", "force")
         self._files = (model_zip, norm)
-        cls = _algorithms(meta["algo"], str(path / "meta.json"))
+        cls = _algorithms(meta["algo"], meta.get("backend", "sb3"), str(path / "meta.json"))
         _check_zip(model_zip, model_file)
         try:
             # Inference only: the training schedules are not needed (RL Zoo's are functions of
