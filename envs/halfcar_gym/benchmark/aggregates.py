@@ -300,10 +300,22 @@ def caption(agg: Aggregates) -> str:
     )
 
 
+#: The controllers whose performance profiles :func:`plot` draws by default (those present), and
+#: how many of the best agents (by IQM) beside them: ten curves, ten distinct colours.
+PROFILE_CONTROLLERS: tuple[str, ...] = (PASSIVE, "lqr", "lqg", "lqg_ftc", "rbf_fosmc_ftc")
+PROFILE_AGENTS = 5
+
+
+def profiled(agg: Aggregates) -> list[str]:
+    """The groups :func:`plot` profiles by default: :data:`PROFILE_CONTROLLERS` and the
+    :data:`PROFILE_AGENTS` agents of the highest IQM."""
+    best = sorted(agg.agents, key=lambda g: -agg.point[g][0])[:PROFILE_AGENTS]
+    return [*best, *(g for g in PROFILE_CONTROLLERS if g in agg.scores)]
+
+
 def plot(agg: Aggregates, path: str | Path, *, highlight: list[str] | None = None) -> Path:
     """``path``: the IQM with its interval per group (left) and the performance profiles (the
-    fraction of runs scoring above τ) of ``highlight`` (default: passive, the reference, the
-    comparator and the agents; right)."""
+    fraction of runs scoring above τ) of ``highlight`` (right; default :func:`profiled`)."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -333,16 +345,14 @@ def plot(agg: Aggregates, path: str | Path, *, highlight: list[str] | None = Non
     ax.set_yticks(y, order, fontsize=8)
     ax.set_xlabel("IQM of the score (0 = passive, 100 = reference)")
     ax.legend(loc="lower right", fontsize=8)
-    shown = highlight or agg.agents + [
-        g for g in (PASSIVE, SCORE_REFERENCE, agg.comparator) if g in agg.scores
-    ]
-    shown = [g for g in dict.fromkeys(shown) if g in agg.scores]
+    shown = [g for g in dict.fromkeys(highlight or profiled(agg)) if g in agg.scores]
     profiles, cis = rly.create_performance_profile({g: agg.scores[g] for g in shown}, TAUS, reps=200)
+    palette = plt.get_cmap("tab10").colors
     plot_utils.plot_performance_profiles(
         profiles,
         TAUS,
         performance_profile_cis=cis,
-        colors=dict(zip(shown, plt.get_cmap("tab10").colors * 3, strict=False)),
+        colors={g: palette[i % len(palette)] for i, g in enumerate(shown)},
         linestyles={g: "solid" if g in agg.agents else "dashed" for g in shown},
         xlabel=r"score threshold $\tau$ (0 = passive, 100 = reference)",
         ylabel=r"fraction of runs with score > $\tau$",
@@ -350,7 +360,13 @@ def plot(agg: Aggregates, path: str | Path, *, highlight: list[str] | None = Non
         ticklabelsize="medium",
         ax=ax2,
     )
-    ax2.legend(fontsize=7, loc="lower left", title="solid: agents; dashed: controllers", title_fontsize=7)
+    ax2.legend(
+        fontsize=7,
+        loc="lower left",
+        title=("solid: agents" if highlight else f"solid: the {PROFILE_AGENTS} best agents by IQM")
+        + "; dashed: controllers",
+        title_fontsize=7,
+    )
     n = {g: agg.scores[g].shape[0] for g in order}
     fig.suptitle(
         f"Scores over {len(agg.tasks)} tasks at {agg.period * 1e3:g} ms; runs per policy "
