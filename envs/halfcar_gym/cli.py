@@ -480,6 +480,8 @@ def fdi_cmd(args: argparse.Namespace) -> int:
 
 #: ``--algo`` choices (halfcar_gym.training.ALGOS; repeated so that --help needs no import).
 TRAIN_ALGOS = ("ppo", "ppo_lstm", "sac", "td3", "tqc")
+#: ``--preset`` choices (halfcar_gym.presets.PRESETS).
+TRAIN_PRESETS = ("fast", "fast-sensors")
 #: ``--backend`` choices (halfcar_gym.training.BACKENDS).
 TRAIN_BACKENDS = ("sb3", "sbx")
 #: Top-level modules of the sbx extra: a missing one gets that extra's install hint.
@@ -521,6 +523,7 @@ def train_cmd(args: argparse.Namespace, argv: Sequence[str] | None) -> int:
 
     if args.out is not None:
         _check_out_dir(args.out)
+    _apply_preset(args)
     threads, source = training.learner_threads(args.threads)
     which = "torch and XLA" if args.backend == "sbx" else "torch"
     print(f"{which} threads: {threads}, {source} (--threads N to change)", flush=True)
@@ -569,6 +572,28 @@ def hyperparams_cmd(args: argparse.Namespace) -> int:
         shutil.copyfile(hyperparams_path(algo), target)
         print(target)
     return 0
+
+
+def _apply_preset(args: argparse.Namespace) -> None:
+    """``train``'s flags completed from ``--preset`` (the flags given win) and the defaults."""
+    from . import presets
+
+    p = presets.get(args.preset) if args.preset else None
+    if p is None and args.algo is None:
+        raise ValueError(f"--algo is required without --preset (one of {list(TRAIN_ALGOS)})")
+    if p is not None and args.algo not in (None, p.algo):
+        raise ValueError(
+            f"--algo {args.algo} with --preset {args.preset}: the preset trains {p.algo} (its "
+            f"hyper-parameters are {p.algo}'s); drop one of them"
+        )
+    kw = presets.train_kwargs(args.preset) if p else {}
+    args.algo = args.algo or kw.get("algo")
+    args.action_mode = args.action_mode or kw.get("action_mode", "force")
+    args.observe = args.observe or kw.get("observe", "state")
+    args.conf = args.conf or kw.get("conf")
+    for flag, value in kw.get("env_kwargs", {}).items():
+        if getattr(args, flag) is None:
+            setattr(args, flag, value)
 
 
 def _train_env_kwargs(args: argparse.Namespace) -> dict[str, Any]:
@@ -757,9 +782,16 @@ def _add_train_parser(sub: Any) -> None:
         "--out.",
         formatter_class=_HelpFormatter,
     )
-    t.add_argument("--algo", required=True, choices=TRAIN_ALGOS, help="algorithm")
+    t.add_argument("--algo", default=None, choices=TRAIN_ALGOS, help="algorithm (required without --preset)")
     t.add_argument(
-        "--action-mode", default="force", choices=("force", "gain"), help="env action mode (default force)"
+        "--preset",
+        default=None,
+        choices=TRAIN_PRESETS,
+        help="a named setting (halfcar_gym.presets): fast (PPO, linear actor, lqr's information) or "
+        "fast-sensors (the same on the sensors and 15 frames); the flags given beside it override it",
+    )
+    t.add_argument(
+        "--action-mode", default=None, choices=("force", "gain"), help="env action mode (default force)"
     )
     t.add_argument(
         "--faults",
@@ -779,9 +811,9 @@ def _add_train_parser(sub: Any) -> None:
     )
     t.add_argument(
         "--observe",
-        default="state",
+        default=None,
         choices=("state", "sensors"),
-        help="observation: the full state (privileged, what lqr uses) or the car's sensors",
+        help="observation: the full state (privileged, what lqr uses; the default) or the car's sensors",
     )
     t.add_argument(
         "--timesteps",

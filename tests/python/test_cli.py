@@ -194,6 +194,40 @@ def test_train_calls_training(monkeypatch, tmp_path, capsys):
     assert "1.5 s wall time" in printed and str(tmp_path) in printed
 
 
+def test_train_preset_fills_the_flags_not_given(monkeypatch, tmp_path, capsys):
+    """--preset supplies the algorithm, observation, env settings and YAML; flags beside it win;
+    --algo against the preset's, or neither --algo nor --preset, is refused by name."""
+    from halfcar_gym import presets, training
+
+    seen = {}
+
+    def fake_train(algo, action_mode, **kw):
+        seen.clear()
+        seen.update(algo=algo, action_mode=action_mode, **kw)
+        return training.TrainResult(out=tmp_path, meta={"wall_time_s": 1.0, "timesteps": 10})
+
+    monkeypatch.setattr(training, "train", fake_train)
+    assert cli.main(["train", "--preset", "fast", "--out", str(tmp_path / "a"), "--no-progress"]) == 0
+    assert seen["algo"] == "ppo" and seen["action_mode"] == "force" and seen["observe"] == "state"
+    assert seen["env_kwargs"] == {"road_history": 32, "action_scale": 0.25}
+    assert seen["conf"] == training.hyperparams_path() / "ppo_fast.yml" and seen["conf"].is_file()
+    argv = ["train", "--preset", "fast-sensors", "--history", "8", "--out", str(tmp_path / "b")]
+    assert cli.main(argv) == 0
+    assert seen["observe"] == "sensors" and seen["env_kwargs"] == {"history": 8, "action_scale": 0.25}
+    capsys.readouterr()
+    assert cli.main(["train", "--preset", "fast", "--algo", "sac"]) == 2
+    assert "--algo sac with --preset fast: the preset trains ppo" in capsys.readouterr().err
+    assert cli.main(["train", "--timesteps", "10"]) == 2
+    assert "--algo is required without --preset" in capsys.readouterr().err
+    with pytest.raises(ValueError, match="preset = 'slow': expected one of"):
+        presets.get("slow")
+    assert tuple(presets.PRESETS) == cli.TRAIN_PRESETS
+    for name in presets.PRESETS:  # each preset's YAML has the benchmark env's section
+        kw = presets.train_kwargs(name)
+        hp = training.load_hyperparams(kw["algo"], training.env_id_for(kw["action_mode"]), kw["conf"])
+        assert hp["n_timesteps"] > 0 and "pi=[]" in hp["policy_kwargs"]
+
+
 @pytest.mark.skipif(shutil.which("halfcar-gym") is None and not (sys.prefix and shutil.which(
     "halfcar-gym", path=f"{sys.prefix}/bin")), reason="console script not installed")  # fmt: skip
 def test_console_script_installed():
