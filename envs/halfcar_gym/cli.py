@@ -566,10 +566,17 @@ def hyperparams_cmd(args: argparse.Namespace) -> int:
     if args.write is None:
         print(hyperparams_path(args.algo))
         return 0
+    from .presets import PRESETS
+
     dest = _check_out_dir(args.write, "--write")
-    for algo in [args.algo] if args.algo else ALGOS:
-        target = dest / f"{algo}.yml"
-        shutil.copyfile(hyperparams_path(algo), target)
+    names = (
+        [f"{args.algo}.yml"]
+        if args.algo
+        else [*(f"{a}.yml" for a in ALGOS), *(p.conf for p in PRESETS.values())]
+    )
+    for name in names:  # the algorithms' YAML, and without --algo the presets' too
+        target = dest / name
+        shutil.copyfile(hyperparams_path() / name, target)
         print(target)
     return 0
 

@@ -21,8 +21,9 @@
   same algorithms in JAX with SB3's API, the ``sbx`` extra; :data:`SBX_ALGOS`). SBX drives the same
   env, wrappers and callbacks; the YAML's ``policy_kwargs`` are translated by
   :func:`sbx_policy_kwargs`.
-* Written to ``out``: ``model.zip``, ``vecnormalize.pkl``, ``meta.json`` (command, algo, backend, env
-  id, env kwargs, hyper-parameters, seed, steps, wall time, share of wall time spent in the env),
+* Written to ``out``: ``model.zip``, ``vecnormalize.pkl``, ``meta.json`` (command, algo, backend, the
+  YAML (``conf``), env id, env kwargs, hyper-parameters, seed, steps, wall time, share of wall time
+  spent in the env),
   ``evaluations.npz`` (learning curve on the held-out evaluation cars), TensorBoard logs in ``tb/``
   and checkpoints in ``checkpoints/``.
 """
@@ -626,6 +627,7 @@ def train(
         "algo": algo,
         "backend": backend,
         "env_id": env_id,
+        "conf": str(conf if conf is not None else hyperparams_path(algo)),
         "env_kwargs": env_kwargs_to_json({**spec_kw, **end_kw}),
         "action_mode": action_mode,
         "faults": faults,

@@ -178,7 +178,7 @@ def test_fault_kind_breakdown_and_quick_selection():
     per_scenario = [r for r in result.runs if r["policy"] == "passive" and r["fault_kind"] == "dead"]
     assert dead == pytest.approx(np.mean([r["cost"] for r in per_scenario]))
     table = result.kinds_markdown(0.01, "random-faults")
-    assert table.splitlines()[0] == "| policy | mode | bias | dead |"
+    assert table.splitlines()[0] == "| policy | mode | bias | dead | score (all kinds) |"
 
 
 def test_bad_policy_name():

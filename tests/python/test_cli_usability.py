@@ -77,12 +77,15 @@ def test_hyperparams_are_package_data_and_the_command_prints_or_writes_them(tmp_
     code, out, _ = _run(["hyperparams"], capsys)
     folder = Path(out.strip())
     assert code == 0 and folder == hyperparams_path() and folder.resolve().parent == PACKAGE
-    assert sorted(p.name for p in folder.glob("*.yml")) == sorted(f"{a}.yml" for a in ALGOS)
+    from halfcar_gym.presets import PRESETS
+
+    shipped = sorted([*(f"{a}.yml" for a in ALGOS), *(p.conf for p in PRESETS.values())])
+    assert sorted(p.name for p in folder.glob("*.yml")) == shipped
     code, out, _ = _run(["hyperparams", "--algo", "sac"], capsys)
     assert code == 0 and Path(out.strip()) == folder / "sac.yml"
     code, out, _ = _run(["hyperparams", "--write", str(tmp_path / "hp")], capsys)
     written = [Path(line) for line in out.split()]
-    assert code == 0 and len(written) == len(ALGOS)
+    assert code == 0 and sorted(p.name for p in written) == shipped
     for p in written:
         assert p.read_bytes() == (folder / p.name).read_bytes()
     code, out, _ = _run(["hyperparams", "--algo", "ppo", "--write", str(tmp_path / "one")], capsys)
