@@ -121,9 +121,7 @@ def _imitation(im: Mapping[str, Any]) -> str:
 
 def _score(rows: Sequence[Mapping[str, Any]], name: str, suite: str, period: float) -> str:
     r = _cell(rows, name, suite, period, metric="score")
-    if r is None or math.isnan(r["mean"]):
-        return "–"
-    return f"{r['mean']:.1f}" + ("" if math.isnan(r["ci_half"]) else f" ± {r['ci_half']:.1f}")
+    return "–" if r is None else _pm(r["mean"], r["ci_half"], digits=1)
 
 
 def card(

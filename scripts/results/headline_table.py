@@ -18,7 +18,8 @@ import math
 from pathlib import Path
 
 import numpy as np
-from scipy import stats
+
+from halfcar_gym.evaluate import ci95
 
 #: The rows, in order, with what each is told (privileged information in the table's words).
 ROWS: dict[str, str] = {
@@ -41,13 +42,10 @@ ROUGH_ROAD, ROUGH_REFERENCE = "E-100", "nmpc"
 
 def mean_ci(x: np.ndarray) -> str:
     """``mean ± half-width`` of the 95 % t interval (the mean alone for one run)."""
-    x = x[np.isfinite(x)]
-    if x.size == 0:
+    mean, half, _ = ci95(x[np.isfinite(x)])
+    if math.isnan(mean):
         return "–"
-    if x.size == 1:
-        return f"{x[0]:.0f}"
-    h = stats.t.ppf(0.975, x.size - 1) * x.std(ddof=1) / math.sqrt(x.size)
-    return f"{x.mean():.0f} ± {h:.0f}"
+    return f"{mean:.0f}" + ("" if math.isnan(half) else f" ± {half:.0f}")
 
 
 def main() -> None:

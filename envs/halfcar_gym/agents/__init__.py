@@ -70,17 +70,12 @@ def list() -> builtins.list[str]:  # noqa: A001 - the issue's API name
 
 
 def _algorithms(algo: str, backend: str, where: str) -> Any:
-    from ..training import ALGOS, BACKENDS, CONTRIB_ALGOS, SBX_ALGOS, algorithm_class
+    from ..training import CONTRIB_ALGOS, algorithm_class
 
-    if algo not in ALGOS:
-        raise ValueError(f"{where}: algo = {algo!r}: expected one of {sorted(ALGOS)}")
-    if backend not in BACKENDS or (backend == "sbx" and algo not in SBX_ALGOS):
-        raise ValueError(
-            f"{where}: backend = {backend!r} with algo {algo!r}: expected one of {list(BACKENDS)} "
-            f"(sbx only with {list(SBX_ALGOS)})"
-        )
     try:
         return algorithm_class(algo, backend)
+    except ValueError as e:  # an unknown algo or backend, or an algo the backend lacks
+        raise ValueError(f"{where}: {e}") from None
     except ModuleNotFoundError as e:
         if backend == "sbx":  # algorithm_class's message says how to install it
             raise

@@ -236,12 +236,17 @@ def aggregate(
     return agg
 
 
+def by_iqm(agg: Aggregates, groups: Any = None) -> list[str]:
+    """``groups`` (default every group) from the highest IQM down."""
+    return sorted(agg.point if groups is None else groups, key=lambda g: -agg.point[g][0])
+
+
 def markdown(agg: Aggregates) -> str:
     """The aggregate table (a row per group, best IQM first) with its caption."""
     n_runs = {g: s.shape[0] for g, s in agg.scores.items()}
     head = ["policy", "runs", *METRIC_NAMES, f"P(better than {agg.comparator})"]
     lines = [caption(agg), "", "| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
-    for g in sorted(agg.point, key=lambda g: -agg.point[g][0]):
+    for g in by_iqm(agg):
         cells = [g, str(n_runs[g])]
         for i in range(len(METRIC_NAMES)):
             lo, hi = agg.interval[g][0][i], agg.interval[g][1][i]
@@ -268,7 +273,7 @@ def write_csv(agg: Aggregates, path: str | Path) -> Path:
     with path.open("w", newline="", encoding="utf-8") as f:
         w = csv.writer(f, lineterminator="\n")
         w.writerow(AGGREGATES_COLUMNS)
-        for g in sorted(agg.point, key=lambda g: -agg.point[g][0]):
+        for g in by_iqm(agg):
             kind, runs = ("agent" if g in agg.agents else "controller"), agg.scores[g].shape[0]
             for i, metric in enumerate(METRIC_NAMES):
                 lo, hi = agg.interval[g][0][i], agg.interval[g][1][i]
@@ -309,7 +314,7 @@ PROFILE_AGENTS = 5
 def profiled(agg: Aggregates) -> list[str]:
     """The groups :func:`plot` profiles by default: :data:`PROFILE_CONTROLLERS` and the
     :data:`PROFILE_AGENTS` agents of the highest IQM."""
-    best = sorted(agg.agents, key=lambda g: -agg.point[g][0])[:PROFILE_AGENTS]
+    best = by_iqm(agg, agg.agents)[:PROFILE_AGENTS]
     return [*best, *(g for g in PROFILE_CONTROLLERS if g in agg.scores)]
 
 
@@ -323,7 +328,7 @@ def plot(agg: Aggregates, path: str | Path, *, highlight: list[str] | None = Non
     from rliable import library as rly
     from rliable import plot_utils
 
-    order = sorted(agg.point, key=lambda g: agg.point[g][0])
+    order = by_iqm(agg)[::-1]  # the best at the top of the plot
     fig, (ax, ax2) = plt.subplots(1, 2, figsize=(12, max(4.0, 0.28 * len(order) + 1.5)))
     y = np.arange(len(order))
     lo = np.array([agg.interval[g][0][0] for g in order])

@@ -18,6 +18,13 @@ from .stats import CSV_COLUMNS
 from .suites import SuiteRun, fault_kind, road_of
 
 
+def _score_text(mean: float, half: float) -> str:
+    """A score cell: ``mean ± half`` to 0.1 (``–`` without a score)."""
+    if math.isnan(mean):
+        return "–"
+    return f"{mean:.1f}" + ("" if math.isnan(half) else f" ± {half:.1f}")
+
+
 @dataclass
 class BenchmarkResult:
     """What :func:`run` measured.
@@ -249,10 +256,7 @@ class BenchmarkResult:
         r = self.select(
             policy=label, metric=scores.SCORE, period=period, suite=suite, scenario="*", fault_kind=fault_kind
         )
-        if not r or math.isnan(r[0]["mean"]):
-            return "–"
-        mean, half = r[0]["mean"], r[0]["ci_half"]
-        return f"{mean:.1f}" + ("" if math.isnan(half) else f" ± {half:.1f}")
+        return _score_text(r[0]["mean"], r[0]["ci_half"]) if r else "–"
 
     def _roads_score_cell(self, label: str, period: float, suite: str, scenarios: list[str]) -> str:
         x = [
@@ -265,9 +269,7 @@ class BenchmarkResult:
             and not math.isnan(r[scores.SCORE])
         ]
         mean, half, _ = ev.ci95(x)
-        if math.isnan(mean):
-            return "–"
-        return f"{mean:.1f}" + ("" if math.isnan(half) else f" ± {half:.1f}")
+        return _score_text(mean, half)
 
     def _ratio_cell(
         self, label: str, metric: str, period: float, suite: str, column: str = "ratio_passive"
