@@ -479,9 +479,9 @@ def fdi_cmd(args: argparse.Namespace) -> int:
 
 
 #: ``--algo`` choices (halfcar_gym.training.ALGOS; repeated so that --help needs no import).
-TRAIN_ALGOS = ("ppo", "ppo_lstm", "sac", "td3", "tqc")
+TRAIN_ALGOS = ("ppo", "ppo_lstm", "sac", "td3", "tqc", "ars")
 #: ``--preset`` choices (halfcar_gym.presets.PRESETS).
-TRAIN_PRESETS = ("fast", "fast-sensors")
+TRAIN_PRESETS = ("fast", "fast-sensors", "fast-ppo", "fast-ppo-sensors")
 #: ``--backend`` choices (halfcar_gym.training.BACKENDS).
 TRAIN_BACKENDS = ("sb3", "sbx")
 #: Top-level modules of the sbx extra: a missing one gets that extra's install hint.
@@ -610,7 +610,7 @@ def _train_env_kwargs(args: argparse.Namespace) -> dict[str, Any]:
         kw["residual_on"] = args.residual_on
     if args.observe_diagnosis:
         kw["observe_diagnosis"] = True
-    for flag in ("action_scale", "road_history", "history", "gain_schedule"):
+    for flag in ("action_scale", "road_history", "history", "max_episode_steps", "gain_schedule"):
         if getattr(args, flag) is not None:
             kw[flag] = getattr(args, flag)
     return kw
@@ -877,6 +877,12 @@ def _add_train_parser(sub: Any) -> None:
     )
     t.add_argument(
         "--history", type=int, default=None, help="observe the H previous observations too (default 0)"
+    )
+    t.add_argument(
+        "--max-episode-steps",
+        type=int,
+        default=None,
+        help="training episodes of N control periods (env max_episode_steps; default 500, 5 s)",
     )
     t.add_argument(
         "--observe-diagnosis",

@@ -44,6 +44,22 @@ class Preset:
 
 PRESETS: dict[str, Preset] = {
     "fast": Preset(
+        "ARS, linear policy, the state and the front road (lqr's information), healthy",
+        "ars",
+        "force",
+        "state",
+        {"road_history": 32, "action_scale": 0.25, "max_episode_steps": 200},
+        "ars_fast.yml",
+    ),
+    "fast-sensors": Preset(
+        "ARS, linear policy, the sensors and their last 15 frames (lqg's information), healthy",
+        "ars",
+        "force",
+        "sensors",
+        {"history": 15, "action_scale": 0.25, "max_episode_steps": 200},
+        "ars_fast_sensors.yml",
+    ),
+    "fast-ppo": Preset(
         "PPO, linear actor, the state and the front road (lqr's information), healthy",
         "ppo",
         "force",
@@ -51,7 +67,7 @@ PRESETS: dict[str, Preset] = {
         {"road_history": 32, "action_scale": 0.25},
         "ppo_fast.yml",
     ),
-    "fast-sensors": Preset(
+    "fast-ppo-sensors": Preset(
         "PPO, linear actor, the sensors and their last 15 frames (lqg's information), healthy",
         "ppo",
         "force",

@@ -151,7 +151,7 @@ class HalfCarSB3VecEnv(VecEnv):
     ``terminal_observation`` (the last observation of the ended episode) and
     ``TimeLimit.truncated`` (truncated and not terminated, for PPO's bootstrap), and the returned
     observation is the first of the new episode. ``seed(s)`` seeds car i with ``s + i`` at the
-    next reset; ``set_options`` passes ``road``/``fault`` options to the next reset.
+    next reset, ``seed([s0, s1, ...])`` car i with ``s_i`` (one seed per car); ``set_options`` passes ``road``/``fault`` options to the next reset.
 
     ``step`` returns the infos as a list of :class:`InfoRow`, dict-like rows built only when
     read, from views of the step's one info buffer: SB3's per-car ``info.get("episode")`` or
@@ -174,6 +174,17 @@ class HalfCarSB3VecEnv(VecEnv):
         super().__init__(base.num_envs, base.single_observation_space, base.single_action_space)
 
     # ---- core API ---------------------------------------------------------------------------
+    def seed(self, seed: int | Sequence[int] | None = None) -> Sequence[int | None]:
+        """SB3's ``seed``: car i starts its next episode on ``seed + i``; or, given one seed per
+        car, on ``seed[i]`` (checked at the next reset, as an int seed is)."""
+        if seed is None or isinstance(seed, (int, np.integer)):
+            return super().seed(None if seed is None else int(seed))
+        seeds = list(seed)
+        if len(seeds) != self.num_envs:
+            raise ValueError(f"seed: {len(seeds)} seeds for {self.num_envs} cars, expected one per car")
+        self._seeds = seeds
+        return self._seeds
+
     def reset(self) -> VecEnvObs:
         n = self.num_envs
         seeds = self._seeds

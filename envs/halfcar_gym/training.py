@@ -65,8 +65,9 @@ __all__ = [
     "writable_folder",
 ]
 
-ALGOS = ("ppo", "ppo_lstm", "sac", "td3", "tqc")
-#: Algorithms of sb3-contrib (RL Zoo's names): ``ppo_lstm`` is ``RecurrentPPO``.
+ALGOS = ("ppo", "ppo_lstm", "sac", "td3", "tqc", "ars")
+#: Algorithms of sb3-contrib (RL Zoo's names): ``ppo_lstm`` is ``RecurrentPPO``; ``ars`` is
+#: sb3-contrib's ARS with its candidates on their own cars (:class:`halfcar_gym.ars.VectorARS`).
 CONTRIB_ALGOS = {"ppo_lstm": "RecurrentPPO", "tqc": "TQC"}
 #: Learners: stable-baselines3 (torch) or SBX (``sbx-rl``, JAX, the ``sbx`` extra).
 BACKENDS = ("sb3", "sbx")
@@ -132,6 +133,10 @@ def algorithm_class(algo: str, backend: str = "sb3") -> Any:
         except ModuleNotFoundError as e:
             raise ModuleNotFoundError(f"{_SBX_INSTALL_HINT} ({e})", name=e.name) from None
         return getattr(sbx, algo.upper())
+    if algo == "ars":
+        from .ars import VectorARS
+
+        return VectorARS
     if algo in CONTRIB_ALGOS:
         import sb3_contrib
 
@@ -437,6 +442,27 @@ def _save_best_class():
     return SaveBestStatistics
 
 
+def _evaluation_clock_class():
+    from stable_baselines3.common.callbacks import BaseCallback
+
+    class EvaluationClock(BaseCallback):
+        """After each evaluation: the wall time since learning started (s), for learning curves
+        against wall time (meta.json ``evaluation_wall_s``, beside ``evaluations.npz``)."""
+
+        def __init__(self) -> None:
+            super().__init__()
+            self.seconds: list[float] = []
+
+        def _on_training_start(self) -> None:
+            self.start = time.perf_counter()
+
+        def _on_step(self) -> bool:
+            self.seconds.append(round(time.perf_counter() - self.start, 2))
+            return True
+
+    return EvaluationClock
+
+
 def make_sb3_env(env_id: str, n_envs: int, env_kwargs: Mapping[str, Any], seed: int):
     """``to_sb3(make_vec(...))`` seeded so that car i starts on ``seed + i``."""
     import gymnasium as gym
@@ -541,7 +567,10 @@ def train(
     kw.update(env_kwargs or {})
     out = Path(out) if out is not None else Path("runs") / f"{algo}-{action_mode}-{faults}-s{seed}"
     writable_folder(out, f"out = {str(out)!r}")
-    planned = planned_timesteps(algo, total, n_envs, algo_kw)
+    import gymnasium as gym
+
+    episode_steps = int(kw.get("max_episode_steps", gym.spec(env_id).kwargs.get("max_episode_steps", 1)))
+    planned = planned_timesteps(algo, total, n_envs, algo_kw, episode_steps)
 
     timed_class = _timed_env_class()
     timed = timed_class(make_sb3_env(env_id, n_envs, kw, TRAIN_SEED_BASE * (seed + 1)))
@@ -577,6 +606,7 @@ def train(
     )
     freq = max(1, (eval_freq or max(total // 10, 1)) // n_envs)
     save_best = _save_best_class()(out)
+    clock = _evaluation_clock_class()()
     callbacks = [
         EvalCallback(
             eval_env,
@@ -587,6 +617,7 @@ def train(
             # on the evaluation cars (never the benchmark's seeds); model.zip stays the last.
             best_model_save_path=str(out),
             callback_on_new_best=save_best,
+            callback_after_eval=clock,
             deterministic=True,
             verbose=0,
         ),
@@ -612,8 +643,6 @@ def train(
     if norm is not None:
         venv.save(str(out / "vecnormalize.pkl"))
     # What the agent's env is, to rebuild it: the registered env's kwargs plus ours.
-    import gymnasium as gym
-
     spec_kw = dict(gym.spec(env_id).kwargs)
     if action_mode == "gain":
         # The gain range as resolved for this run (its default is derived from the control
@@ -644,6 +673,8 @@ def train(
         # The evaluation callback's best (BEST_MODEL): load it with agents.load(out / BEST_MODEL).
         "best_model": save_best.best or None,
         "wall_time_s": round(wall, 1),
+        # The learning loop's wall time at each evaluation (the rows of evaluations.npz).
+        "evaluation_wall_s": clock.seconds,
         "env_time_s": round(timed.env_seconds, 1),
         "env_time_share": round(timed.env_seconds / wall, 4) if wall > 0 else math.nan,
         "command": command or " ".join(sys.argv),
@@ -675,11 +706,16 @@ def writable_folder(path: str | Path, label: str) -> Path:
     return out
 
 
-def planned_timesteps(algo: str, total: int, n_envs: int, algo_kw: Mapping[str, Any]) -> int:
+def planned_timesteps(
+    algo: str, total: int, n_envs: int, algo_kw: Mapping[str, Any], episode_steps: int = 1
+) -> int:
     """The env steps ``model.learn(total)`` will take: SB3 stops only after a whole rollout (PPO:
-    ``n_steps x n_envs``) or a whole collection (``train_freq x n_envs`` steps), so often more."""
+    ``n_steps x n_envs``), a whole collection (``train_freq x n_envs`` steps) or a whole ARS
+    iteration (``n_eval_episodes`` episodes of ``episode_steps`` on every car), so often more."""
     if algo == "ppo":
         chunk = int(algo_kw.get("n_steps", 2048)) * n_envs
+    elif algo == "ars":
+        chunk = int(algo_kw.get("n_eval_episodes", 1)) * episode_steps * n_envs
     else:
         freq = algo_kw.get("train_freq", 1)
         steps = freq[0] if isinstance(freq, tuple) and freq[1:] in ((), ("step",)) else freq

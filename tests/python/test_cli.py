@@ -121,7 +121,7 @@ def test_train_help_and_bad_algo(capsys):
         "--params",
         "--no-progress",
         "--threads",
-        "{ppo,ppo_lstm,sac,td3,tqc}",
+        "{ppo,ppo_lstm,sac,td3,tqc,ars}",
     ]:
         assert flag in text, flag
     with pytest.raises(SystemExit) as e:
@@ -208,15 +208,20 @@ def test_train_preset_fills_the_flags_not_given(monkeypatch, tmp_path, capsys):
 
     monkeypatch.setattr(training, "train", fake_train)
     assert cli.main(["train", "--preset", "fast", "--out", str(tmp_path / "a"), "--no-progress"]) == 0
-    assert seen["algo"] == "ppo" and seen["action_mode"] == "force" and seen["observe"] == "state"
-    assert seen["env_kwargs"] == {"road_history": 32, "action_scale": 0.25}
-    assert seen["conf"] == training.hyperparams_path() / "ppo_fast.yml" and seen["conf"].is_file()
+    assert seen["algo"] == "ars" and seen["action_mode"] == "force" and seen["observe"] == "state"
+    assert seen["env_kwargs"] == {"road_history": 32, "action_scale": 0.25, "max_episode_steps": 200}
+    assert seen["conf"] == training.hyperparams_path() / "ars_fast.yml" and seen["conf"].is_file()
     argv = ["train", "--preset", "fast-sensors", "--history", "8", "--out", str(tmp_path / "b")]
     assert cli.main(argv) == 0
-    assert seen["observe"] == "sensors" and seen["env_kwargs"] == {"history": 8, "action_scale": 0.25}
+    assert seen["observe"] == "sensors"
+    assert seen["env_kwargs"] == {"history": 8, "action_scale": 0.25, "max_episode_steps": 200}
+    argv = ["train", "--preset", "fast-ppo", "--max-episode-steps", "300", "--out", str(tmp_path / "c")]
+    assert cli.main(argv) == 0
+    assert seen["algo"] == "ppo" and seen["conf"] == training.hyperparams_path() / "ppo_fast.yml"
+    assert seen["env_kwargs"] == {"road_history": 32, "action_scale": 0.25, "max_episode_steps": 300}
     capsys.readouterr()
     assert cli.main(["train", "--preset", "fast", "--algo", "sac"]) == 2
-    assert "--algo sac with --preset fast: the preset trains ppo" in capsys.readouterr().err
+    assert "--algo sac with --preset fast: the preset trains ars" in capsys.readouterr().err
     assert cli.main(["train", "--timesteps", "10"]) == 2
     assert "--algo is required without --preset" in capsys.readouterr().err
     with pytest.raises(ValueError, match="preset = 'slow': expected one of"):
@@ -225,7 +230,8 @@ def test_train_preset_fills_the_flags_not_given(monkeypatch, tmp_path, capsys):
     for name in presets.PRESETS:  # each preset's YAML has the benchmark env's section
         kw = presets.train_kwargs(name)
         hp = training.load_hyperparams(kw["algo"], training.env_id_for(kw["action_mode"]), kw["conf"])
-        assert hp["n_timesteps"] > 0 and "pi=[]" in hp["policy_kwargs"]
+        linear = hp["policy"] == "LinearPolicy" or "pi=[]" in hp["policy_kwargs"]
+        assert hp["n_timesteps"] > 0 and linear
 
 
 @pytest.mark.skipif(shutil.which("halfcar-gym") is None and not (sys.prefix and shutil.which(
