@@ -13,7 +13,7 @@ files) with one change, how the candidates are evaluated:
   numbers), so their difference measures the direction and not the roads. This needs a VecEnv
   whose ``seed`` takes one seed per car (:class:`halfcar_gym.sb3.HalfCarSB3VecEnv` does); with
   another VecEnv the cars keep their own roads and a warning says so. The roads' seeds are drawn
-  from the learner's seeded generator in ``[2**40, 2**62)``, above every evaluation and benchmark
+  from the learner's seeded (torch) generator in ``[2**40, 2**62)``, above every evaluation and benchmark
   seed the package uses.
 
 A candidate is one episode per car, so the env's episode length (``max_episode_steps``) is the
@@ -82,7 +82,8 @@ class VectorARS(ARS):
     def _reset_on_paired_roads(self, reps: int) -> np.ndarray:
         """Reset every car; the cars of candidates ``k`` and ``k + n_delta`` share a road."""
         n, n_delta = self.env.num_envs, self.n_delta
-        base = int(np.random.randint(ROAD_SEED_RANGE[0], ROAD_SEED_RANGE[1] - n, dtype=np.int64))
+        # torch's generator, which the learner's seed seeds (as it does ARS's directions).
+        base = int(th.randint(ROAD_SEED_RANGE[0], ROAD_SEED_RANGE[1] - n, (1,), dtype=th.int64))
         car = np.arange(n)
         seeds = base + car % n_delta + (car // (2 * n_delta)) * n_delta
         if not getattr(self, "_roads_unpaired", False):
@@ -104,7 +105,8 @@ class VectorARS(ARS):
         policy, pop = self.policy, self.pop_size
         params, start = {}, 0
         for name, p in policy.named_parameters():
-            params[name] = candidate_weights[:, start : start + p.numel()].reshape(pop, *p.shape).to(self.device)
+            rows = candidate_weights[:, start : start + p.numel()]
+            params[name] = rows.reshape(pop, *p.shape).to(self.device)
             start += p.numel()
         layers = _batched_layers(policy, params)
         box = isinstance(self.action_space, spaces.Box)
@@ -138,11 +140,13 @@ def _batched_layers(policy, params: dict[str, th.Tensor]) -> list:
         if isinstance(module, nn.Linear):
             w = params[f"action_net.{i}.weight"].transpose(1, 2)  # (pop, in, out)
             b = params.get(f"action_net.{i}.bias")
-            layers.append(
-                (lambda x, w=w: th.bmm(x, w)) if b is None else (lambda x, w=w, b=b: th.baddbmm(b[:, None], x, w))
-            )
+            if b is None:
+                layers.append(lambda x, w=w: th.bmm(x, w))
+            else:
+                layers.append(lambda x, w=w, b=b: th.baddbmm(b[:, None], x, w))
         elif next(module.parameters(), None) is None:
             layers.append(module)
         else:
-            raise TypeError(f"VectorARS: action_net[{i}] ({type(module).__name__}) is not linear or parameter-free")
+            kind = type(module).__name__
+            raise TypeError(f"VectorARS: action_net[{i}] ({kind}) is neither linear nor parameter-free")
     return layers

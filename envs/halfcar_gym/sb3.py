@@ -151,7 +151,8 @@ class HalfCarSB3VecEnv(VecEnv):
     ``terminal_observation`` (the last observation of the ended episode) and
     ``TimeLimit.truncated`` (truncated and not terminated, for PPO's bootstrap), and the returned
     observation is the first of the new episode. ``seed(s)`` seeds car i with ``s + i`` at the
-    next reset, ``seed([s0, s1, ...])`` car i with ``s_i`` (one seed per car); ``set_options`` passes ``road``/``fault`` options to the next reset.
+    next reset, ``seed([s0, s1, ...])`` car i with ``s_i`` (one seed per car); ``set_options``
+    passes ``road``/``fault`` options to the next reset.
 
     ``step`` returns the infos as a list of :class:`InfoRow`, dict-like rows built only when
     read, from views of the step's one info buffer: SB3's per-car ``info.get("episode")`` or

@@ -14,9 +14,9 @@ from stable_baselines3.common.callbacks import CallbackList
 from stable_baselines3.common.vec_env import DummyVecEnv
 
 from halfcar_gym import agents
+from halfcar_gym._registration import BENCHMARK_ENV_ID
 from halfcar_gym.ars import ROAD_SEED_RANGE, VectorARS
 from halfcar_gym.sb3 import to_sb3
-from halfcar_gym._registration import BENCHMARK_ENV_ID
 from halfcar_gym.training import algorithm_class, train
 
 
@@ -62,13 +62,13 @@ def test_a_directions_two_candidates_drive_the_same_roads():
     env = _env(8)
     model = VectorARS("LinearPolicy", env, n_delta=2, seed=0)
     half = _candidates(model, 0.05, np.random.default_rng(3))[:2]
-    np.random.seed(0)
+    th.manual_seed(0)
     returns = model.evaluate_candidates(th.cat([half, half]), _callback(model)).numpy()
     assert returns[0] == returns[2] and returns[1] == returns[3]
     assert returns[0] != returns[1]
     assert model.num_timesteps == 8 * 30 and len(model.ep_info_buffer) == 8
     # The same generator state draws the same roads: the evaluation is reproducible.
-    np.random.seed(0)
+    th.manual_seed(0)
     again = model.evaluate_candidates(th.cat([half, half]), _callback(model)).numpy()
     np.testing.assert_array_equal(returns, again)
     env.close()
@@ -93,7 +93,8 @@ def test_a_vecenv_without_per_car_seeds_falls_back_with_a_warning():
     env = DummyVecEnv([lambda: gym.make("Pendulum-v1", max_episode_steps=20)] * 4)
     model = VectorARS("LinearPolicy", env, n_delta=2, seed=0)
     with pytest.warns(UserWarning, match="takes no per-car seeds"):
-        returns = model.evaluate_candidates(_candidates(model, 0.1, np.random.default_rng(0)), _callback(model))
+        weights = _candidates(model, 0.1, np.random.default_rng(0))
+        returns = model.evaluate_candidates(weights, _callback(model))
     assert returns.shape == (4,) and th.isfinite(returns).all()
 
 
@@ -123,8 +124,10 @@ def ars_runs(tmp_path_factory):
 def test_training_records_its_run_and_repeats_itself(ars_runs):
     a, b = ars_runs
     meta = json.loads((a / "meta.json").read_text())
-    assert meta["algo"] == "ars" and meta["timesteps"] == 960 and meta["env_kwargs"]["max_episode_steps"] == 40
-    assert len(meta["evaluation_wall_s"]) == 2 and meta["evaluation_wall_s"] == sorted(meta["evaluation_wall_s"])
+    assert meta["algo"] == "ars" and meta["timesteps"] == 960
+    assert meta["env_kwargs"]["max_episode_steps"] == 40
+    clock = meta["evaluation_wall_s"]
+    assert len(clock) == 2 and clock == sorted(clock) and clock[-1] <= meta["wall_time_s"] + 0.1
     wa, wb = (VectorARS.load(p / "model.zip").weights for p in (a, b))
     assert th.equal(wa, wb) and wa.abs().sum() > 0  # the same seed, the same weights; it moved from zero
 
