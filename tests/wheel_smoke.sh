@@ -105,8 +105,8 @@ step "the README's Python code" "$py" "$work/readme.py"
 # The README's training and benchmark commands, tiny.
 step "halfcar-gym train (8192 steps)" halfcar-gym train --algo ppo --timesteps 8192 --seed 0 --out runs/mine --no-progress
 step "halfcar-gym train --preset fast (its YAML is package data)" bash -c '
-  halfcar-gym train --preset fast --timesteps 8192 --seed 0 --out runs/fast --no-progress > fast.txt &&
-  grep -q "ppo_fast.yml" runs/fast/meta.json && grep -q "\"n_envs\": 256" runs/fast/meta.json'
+  halfcar-gym train --preset fast --timesteps 25600 --seed 0 --out runs/fast --no-progress > fast.txt &&
+  grep -q "ars_fast.yml" runs/fast/meta.json && grep -q "\"n_envs\": 128" runs/fast/meta.json'
 step "agents.load(run) and predict" "$py" -c "
 import gymnasium as gym, halfcar_gym as hg, numpy as np
 agent = hg.agents.load('runs/mine')

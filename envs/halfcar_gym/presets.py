@@ -3,15 +3,18 @@
 
 A preset fixes the algorithm, the action mode, the observation and the hyper-parameters (an RL
 Zoo YAML shipped beside the algorithms' own, so ``python -m rl_zoo3.train -conf`` reads it too);
-the flags given beside it override it. The settings were chosen by measurement, and so were
-their limits: about 30 s of learning on one core to 1.05-1.09 × ``lqr`` over three seeds, and
-about a minute to 1.05-1.13 × ``lqg`` from the sensors (docs/performance.md, "Time to a good
-agent"):
+the flags given beside it override it. The settings and their limits were measured on one core
+of a 2-core machine, over five training seeds (ARS) or three (PPO) (docs/performance.md, "Time to
+a good agent"):
 
-* ``fast``: PPO with a linear actor on ``lqr``'s information (the state and 32 points of the front
-  road over the wheelbase delay), many cars per rollout so that collecting costs little beside
-  the learner, and few epochs at a large learning rate;
-* ``fast-sensors``: the same on the sensors alone and their last 15 frames (what ``lqg`` sees).
+* ``fast``: ARS (:class:`halfcar_gym.ars.VectorARS`) with a linear policy on ``lqr``'s
+  information (the state and 32 points of the front road over the wheelbase delay), 64
+  directions on 128 cars per 2 s iteration: about 10 s of learning to 1.01-1.02 × ``lqr``;
+* ``fast-sensors``: the same on the sensors alone and their last 15 frames (what ``lqg`` sees),
+  with smaller exploration: about 18 s to 1.01 × ``lqg``;
+* ``fast-ppo``, ``fast-ppo-sensors``: PPO with a linear actor on the same information, many cars
+  per rollout and few epochs at a large learning rate: 25-33 s to 1.05-1.09 × ``lqr``, about a
+  minute to 1.05-1.13 × ``lqg`` (a gradient learner, e.g. to start a fault curriculum from).
 """
 
 from __future__ import annotations

@@ -604,7 +604,7 @@ def train(
         tensorboard_log=None if tb is None else str(tb),
         **algo_kw,
     )
-    freq = max(1, (eval_freq or max(planned // 10, 1)) // n_envs)
+    freq = max(1, (eval_freq or max(total // 10, 1)) // n_envs)
     save_best = _save_best_class()(out)
     clock = _evaluation_clock_class()()
     callbacks = [
