@@ -115,10 +115,11 @@ obs, _ = env.reset(seed=0)
 a, _ = agent.predict(obs)
 assert a.shape == (4, 2) and np.isfinite(a).all()
 print(agent)"
-step "halfcar-gym benchmark --agents ppo-force-healthy,runs/mine" bash -c '
+step "halfcar-gym benchmark --agents ppo-force-healthy,runs/mine,runs/fast" bash -c '
   halfcar-gym benchmark --quick --suite random-faults --periods 0.01 --policies passive,lqr,rbf_fosmc_ftc \
-      --agents ppo-force-healthy,runs/mine --no-progress --out bench > bench.txt
-  grep -q "| mine |" bench.txt && grep -q "| ppo-force-healthy |" bench.txt && test -f bench/benchmark.csv'
+      --agents ppo-force-healthy,runs/mine,runs/fast --no-progress --out bench > bench.txt
+  grep -q "| mine |" bench.txt && grep -q "| fast |" bench.txt && grep -q "| ppo-force-healthy |" bench.txt &&
+  test -f bench/benchmark.csv'
 
 # The rough-road tier with the nonlinear MPC (the mpc extra) and its shipped agent, tiny.
 step "halfcar-gym benchmark --suite rough-roads --policies ...,nmpc" bash -c '
