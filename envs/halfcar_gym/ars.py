@@ -43,25 +43,32 @@ class VectorARS(ARS):
     Takes ARS's arguments; with ``async_eval`` (multiprocess evaluation) or an observation that
     is not a ``Box``, the candidates are evaluated by ARS's own code, one after another."""
 
+    def _setup_model(self) -> None:
+        super()._setup_model()
+        n = None if self.env is None else self.env.num_envs
+        if n is not None and self._side_by_side() and n % self.pop_size:
+            raise ValueError(
+                f"n_envs = {n}: expected a multiple of 2 x n_delta = {self.pop_size} (each "
+                "candidate drives n_envs / (2 n_delta) cars)"
+            )
+
+    def _side_by_side(self) -> bool:
+        return isinstance(self.observation_space, spaces.Box)
+
     def evaluate_candidates(
         self, candidate_weights: th.Tensor, callback: BaseCallback, async_eval=None
     ) -> th.Tensor:
         """The return of each of the ``2 n_delta`` candidates (rows of ``candidate_weights``)."""
-        if async_eval is not None or not isinstance(self.observation_space, spaces.Box):
+        if async_eval is not None or not self._side_by_side():
             return super().evaluate_candidates(candidate_weights, callback, async_eval)
         env, n, pop = self.env, self.env.num_envs, self.pop_size
-        if n % pop:
-            raise ValueError(
-                f"n_envs = {n}: expected a multiple of 2 x n_delta = {pop} (each candidate drives "
-                "n_envs / (2 n_delta) cars)"
-            )
         reps = n // pop
         forward = self._batched_forward(candidate_weights, reps)
         returns = th.zeros(pop, device=self.device)
         self.ep_info_buffer = []
         callback.on_rollout_start()
         for _ in range(self.n_eval_episodes):
-            obs = self._reset_on_paired_roads(reps)
+            obs = self._reset_on_paired_roads()
             ret, length = np.zeros(n), np.zeros(n, dtype=np.int64)
             running = np.ones(n, dtype=bool)
             while running.any():
@@ -79,7 +86,7 @@ class VectorARS(ARS):
         callback.on_rollout_end()
         return returns
 
-    def _reset_on_paired_roads(self, reps: int) -> np.ndarray:
+    def _reset_on_paired_roads(self) -> np.ndarray:
         """Reset every car; the cars of candidates ``k`` and ``k + n_delta`` share a road."""
         n, n_delta = self.env.num_envs, self.n_delta
         # torch's generator, which the learner's seed seeds (as it does ARS's directions).

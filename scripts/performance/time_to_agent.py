@@ -60,7 +60,8 @@ def main() -> None:
     fig, axes = plt.subplots(1, 2, figsize=(10, 4.2), sharey=True)
     panels = {"lqr": axes[0], "lqg": axes[1]}
     seen: set[tuple[str, str]] = set()
-    print("| run | steps | learn (s) | evaluations | cost / optimum at each evaluation |\n|---|---:|---:|---:|---|")
+    print("| run | steps | learn (s) | evaluations | cost / optimum at each evaluation |")
+    print("|---|---:|---:|---:|---|")
     for run in map(Path, args.runs):
         meta = json.loads((run / "meta.json").read_text())
         ev = np.load(run / "evaluations.npz")

@@ -80,13 +80,14 @@ def test_road_seeds_are_outside_every_evaluation_range():
     assert low > 10**9 and high <= 2**63 - 1
 
 
-def test_n_envs_that_is_not_a_multiple_of_the_candidates_is_refused():
+def test_n_envs_that_is_not_a_multiple_of_the_candidates_is_refused(tmp_path):
     env = _env(6)
-    model = VectorARS("LinearPolicy", env, n_delta=2, seed=0)
-    weights = _candidates(model, 0.0, np.random.default_rng(0))
     with pytest.raises(ValueError, match=r"n_envs = 6: expected a multiple of 2 x n_delta = 4"):
-        model.evaluate_candidates(weights, _callback(model))
+        VectorARS("LinearPolicy", env, n_delta=2, seed=0)
     env.close()
+    with pytest.raises(ValueError, match=r"n_envs = 6: expected a multiple of 2 x n_delta = 8"):
+        hp = {"n_envs": 6, "n_delta": 4, "n_top": 2}
+        train("ars", "force", timesteps=100, hyperparams=hp, progress=False, out=tmp_path)
 
 
 def test_a_vecenv_without_per_car_seeds_falls_back_with_a_warning():
