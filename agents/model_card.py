@@ -119,6 +119,15 @@ def _imitation(im: Mapping[str, Any]) -> str:
     )
 
 
+def _retime(rt: Mapping[str, Any]) -> str:
+    """The card's line for a re-measured training time (``agents/retime_shipped.py``)."""
+    return (
+        f"- Re-timed {rt['date']} ({rt['machine']}; {rt['load']}): the same command and seed ran "
+        f"{rt['wall_time_s']} s, its learning curve within {rt['curve_difference']:.1e} of this run's "
+        "(the wall time above was taken beside another training run)"
+    )
+
+
 def _score(rows: Sequence[Mapping[str, Any]], name: str, suite: str, period: float) -> str:
     r = _cell(rows, name, suite, period, metric="score")
     return "–" if r is None else _pm(r["mean"], r["ci_half"], digits=1)
@@ -168,6 +177,7 @@ def card(
         *([_imitation(meta["imitation"])] if meta.get("imitation") else []),
         f"- Seed {meta.get('seed')}, {meta.get('timesteps')} env steps, {meta.get('wall_time_s')} s wall "
         f"time ({meta.get('machine', '?')}); command: `{meta.get('command', '?')}`",
+        *([_retime(meta["quiet_retime"])] if meta.get("quiet_retime") else []),
         *(
             [
                 f"- The model is the evaluation callback's best (`best_model.zip`, RL Zoo's `--load-best`), "
