@@ -136,11 +136,11 @@ def test_cli_writes_a_card_per_agent_and_refuses_a_csv_without_it(rows, tmp_path
 
 
 def test_a_quiet_retime_is_printed_beside_the_first_time(rows):
-    retimed = {**META, "quiet_retime": {"wall_time_s": 99.5, "env_time_share": 0.05, "date": "2026-12-25",
-               "machine": "AMD EPYC, x86_64, 2 cores", "load": "one run at a time", "curve_difference": 2.3e-4,
-               "versions": {}}}  # fmt: skip
+    rt = {"wall_time_s": 99.5, "env_time_share": 0.05, "date": "2026-12-25", "machine": "AMD EPYC, 2 cores",
+          "load": "one run at a time", "curve_difference": 2.3e-4, "versions": {}}  # fmt: skip
+    retimed = {**META, "quiet_retime": rt}
     text = model_card.card("me", retimed, rows)
     assert "155.1 s wall" in text
-    assert "Re-timed 2026-12-25 (AMD EPYC, x86_64, 2 cores; one run at a time): the same command and seed " in text
+    assert "Re-timed 2026-12-25 (AMD EPYC, 2 cores; one run at a time): the same command and seed " in text
     assert "ran 99.5 s, its learning curve within 2.3e-04 of this run's" in text
     assert "Re-timed" not in model_card.card("me", META, rows)
