@@ -7,8 +7,9 @@ one at a time, and where the run reproduces the shipped one record its wall time
 Run it on an otherwise quiet machine (it trains one run at a time): the cards' first times were
 taken with another training run on the other core. A run reproduces the shipped one when its
 evaluation curve (the callback's mean return at every evaluation) is within ``--tolerance``
-(relative) of the shipped ``evaluations.npz`` at every point; otherwise nothing is recorded, and
-the table says so. Runs go to ``--work/<name>``; a finished one there is reused, not retrained.
+(relative, default 1 %: another torch release rounds differently and the curves drift apart by
+tenths of a percent) of the shipped ``evaluations.npz`` at every point; otherwise nothing is
+recorded, and the table says so. Runs go to ``--work/<name>``; a finished one there is reused, not retrained.
 """
 
 from __future__ import annotations
@@ -68,7 +69,7 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("names", nargs="+", help="shipped agents (halfcar_gym.agents.list())")
     ap.add_argument("--work", type=Path, default=Path("runs/retime"), help="where the runs go")
-    ap.add_argument("--tolerance", type=float, default=1e-3, help="largest relative curve difference")
+    ap.add_argument("--tolerance", type=float, default=1e-2, help="largest relative curve difference")
     ap.add_argument("--load", default="one run at a time, otherwise quiet", help="what else ran")
     args = ap.parse_args()
     unknown = [n for n in args.names if n not in agents.list()]
