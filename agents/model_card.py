@@ -122,7 +122,7 @@ def _imitation(im: Mapping[str, Any]) -> str:
 def _retime(rt: Mapping[str, Any]) -> str:
     """The card's line for a re-measured training time (``agents/retime_shipped.py``)."""
     return (
-        f"- Re-timed {rt['date']} ({rt['machine']}; {rt['load']}): the same command and seed ran "
+        f"- Re-timed {rt['date']} ({rt['machine']}; {rt['load']}): the same command and seed learned in "
         f"{rt['wall_time_s']} s, its learning curve within {rt['curve_difference']:.1e} of this run's "
         "(the wall time above was taken beside another training run)"
     )

@@ -142,5 +142,5 @@ def test_a_quiet_retime_is_printed_beside_the_first_time(rows):
     text = model_card.card("me", retimed, rows)
     assert "155.1 s wall" in text
     assert "Re-timed 2026-12-25 (AMD EPYC, 2 cores; one run at a time): the same command and seed " in text
-    assert "ran 99.5 s, its learning curve within 2.3e-04 of this run's" in text
+    assert "learned in 99.5 s, its learning curve within 2.3e-04 of this run's" in text
     assert "Re-timed" not in model_card.card("me", META, rows)
