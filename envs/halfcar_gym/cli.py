@@ -648,15 +648,21 @@ def sweep_cmd(args: argparse.Namespace) -> int:
 def _yaml_steps() -> str:
     """The shipped YAMLs' n_timesteps per algorithm and mode, for --timesteps' help."""
     try:
-        from .training import ALGOS, env_id_for, load_hyperparams
+        import yaml  # noqa: F401  (the rl extra)
 
-        return ", ".join(
-            f"{a} {int(load_hyperparams(a, env_id_for('force'))['n_timesteps']):,} (force) / "
-            f"{int(load_hyperparams(a, env_id_for('gain'))['n_timesteps']):,} (gain)"
-            for a in ALGOS
-        )
-    except Exception:  # without pyyaml (the rl extra): no values to show
+        from .training import ALGOS, env_id_for, load_hyperparams
+    except ImportError:  # without pyyaml: no values to show
         return "see halfcar-gym hyperparams"
+
+    def steps(algo: str, mode: str) -> str | None:
+        try:
+            return f"{int(load_hyperparams(algo, env_id_for(mode))['n_timesteps']):,} ({mode})"
+        except ValueError:  # the YAML has no section for this mode (ars: force only)
+            return None
+
+    return ", ".join(
+        f"{a} " + " / ".join(x for x in (steps(a, "force"), steps(a, "gain")) if x) for a in ALGOS
+    )
 
 
 def _add_paper_parser(sub: Any) -> None:

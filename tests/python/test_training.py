@@ -34,6 +34,7 @@ TINY = {
             "gradient_steps": 1},
     "tqc": {"n_envs": 2, "learning_starts": 32, "buffer_size": 1000, "batch_size": 32, "train_freq": 4,
             "gradient_steps": 1},
+    "ars": {"n_envs": 4, "n_delta": 2, "n_top": 2},
 }  # fmt: skip
 
 
@@ -125,7 +126,8 @@ def test_hyperparameter_files_have_both_benchmark_envs():
         for env_id in (BENCHMARK_ENV_ID, BENCHMARK_GAIN_ENV_ID):
             hp = load_hyperparams(algo, env_id)
             assert hp["n_timesteps"] > 0
-            assert hp["policy"] == ("MlpLstmPolicy" if algo == "ppo_lstm" else "MlpPolicy")
+            policy = {"ppo_lstm": "MlpLstmPolicy", "ars": "LinearPolicy"}.get(algo, "MlpPolicy")
+            assert hp["policy"] == policy
 
 
 def test_env_kwargs_survive_json():

@@ -16,3 +16,17 @@ halfcar_gym/HalfCarBench-v0:
   learning_rate: 0.02
   delta_std: 0.03
   zero_policy: true
+
+# Gain mode (the two switching gains of the fractional sliding law): the force section's settings,
+# not tuned for this action; with 2 s episodes, 2 M steps reached what ppo-gain-healthy reaches
+# (docs/performance.md, "Time to a good agent").
+halfcar_gym/HalfCarGainBench-v0:
+  n_timesteps: !!float 5e6
+  policy: 'LinearPolicy'
+  n_envs: 128
+  normalize: "{'norm_obs': True, 'norm_reward': False}"
+  n_delta: 64
+  n_top: 32
+  learning_rate: 0.02
+  delta_std: 0.03
+  zero_policy: true
