@@ -596,6 +596,11 @@ def train(
         import tensorboard  # noqa: F401
     except ImportError:
         tb = None
+    import torch
+
+    # Before the model is built: its initialisation (the orthogonal layers' QR) depends on the
+    # thread count, so a run would otherwise differ from the same run repeated in one process.
+    torch.set_num_threads(torch_threads)
     model = cls(
         hp.get("policy", "MlpPolicy"),
         venv,
@@ -632,9 +637,6 @@ def train(
         callbacks.append(FaultCurriculumCallback(LinearSchedule(0.0, 1.0, steps=max(total // 3, 1))))
     if progress:
         callbacks.append(_progress_callback(planned, callbacks[0]))
-    import torch
-
-    torch.set_num_threads(torch_threads)
     start = time.perf_counter()
     model.learn(total_timesteps=total, callback=CallbackList(callbacks), progress_bar=False,
                 tb_log_name=f"{algo}-{action_mode}-{faults}-s{seed}")  # fmt: skip

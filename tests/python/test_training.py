@@ -199,3 +199,16 @@ def test_evaluation_cars_drive_the_same_roads_at_every_evaluation():
         runs.append([plain.step(zero)[0] for _ in range(5)][-1])
     np.testing.assert_array_equal(runs[0], first[5])
     assert not np.array_equal(runs[0], runs[1])
+
+
+def test_the_same_run_twice_in_one_process_is_the_same_model(tmp_path):
+    """The learner's thread count is set before the model is built (its orthogonal initialisation
+    depends on it), so a run repeated in the same process gives the same weights."""
+    import torch as th
+    from stable_baselines3 import PPO
+
+    th.set_num_threads(2)  # as a fresh process on a 2-core machine starts
+    runs = [train("ppo", "force", timesteps=128, seed=3, out=tmp_path / f"r{i}", hyperparams=TINY["ppo"],
+                  eval_cars=1, threads=1, progress=False).out for i in (0, 1)]  # fmt: skip
+    a, b = (PPO.load(r / "model.zip").policy.state_dict() for r in runs)
+    assert all(th.equal(a[k], b[k]) for k in a)
