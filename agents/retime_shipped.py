@@ -7,9 +7,9 @@ one at a time, and where the run reproduces the shipped one record its wall time
 Run it on an otherwise quiet machine (it trains one run at a time): the cards' first times were
 taken with another training run on the other core. A run reproduces the shipped one when its
 evaluation curve (the callback's mean return at every evaluation) is within ``--tolerance``
-(relative, default 1 %: another torch release rounds differently and the curves drift apart by
-tenths of a percent) of the shipped ``evaluations.npz`` at every point; otherwise nothing is
-recorded, and the table says so. Runs go to ``--work/<name>``; a finished one there is reused, not retrained.
+(relative, default 1 %: a network initialised with another thread count, or another torch
+release, drifts by tenths of a percent) of the shipped ``evaluations.npz`` at every point;
+otherwise nothing is recorded, and the table says so. Runs go to ``--work/<name>``; a finished one there is reused, not retrained.
 """
 
 from __future__ import annotations
