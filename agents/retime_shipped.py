@@ -9,7 +9,8 @@ taken with another training run on the other core. A run reproduces the shipped 
 evaluation curve (the callback's mean return at every evaluation) is within ``--tolerance``
 (relative, default 1 %: a network initialised with another thread count, or another torch
 release, drifts by tenths of a percent) of the shipped ``evaluations.npz`` at every point;
-otherwise nothing is recorded, and the table says so. Runs go to ``--work/<name>``; a finished one there is reused, not retrained.
+otherwise nothing is recorded, and the table says so. Runs go to ``--work/<name>``; a finished
+one there is reused, not retrained.
 """
 
 from __future__ import annotations
