@@ -23,7 +23,6 @@ from __future__ import annotations
 import argparse
 import json
 import os
-import platform
 import shlex
 import sys
 import time
@@ -31,19 +30,10 @@ from pathlib import Path
 
 import numpy as np
 
+from halfcar_gym.training import cpu_model
+
 #: Car seeds of the recordings: part p, car i, seed COLLECT_SEED0 + 1000 p + i.
 COLLECT_SEED0 = 5_000_000
-
-
-def _cpu_model() -> str:
-    """The CPU's model name (``/proc/cpuinfo``), else the architecture."""
-    try:
-        for line in Path("/proc/cpuinfo").read_text().splitlines():
-            if line.startswith("model name"):
-                return line.split(":", 1)[1].strip()
-    except OSError:
-        pass
-    return platform.machine()
 
 
 def _meta(template: Path, residual_scale: float | None) -> dict:
@@ -173,7 +163,7 @@ def fit(args: argparse.Namespace) -> None:
                 "data": args.data,
                 "collect_seeds": f"{COLLECT_SEED0} + 1000 part + car",
             },
-            "machine": f"{_cpu_model()}, {os.cpu_count()} cores",
+            "machine": f"{cpu_model()}, {os.cpu_count()} cores",
         }
     )
     (out / "meta.json").write_text(json.dumps(meta, indent=1))

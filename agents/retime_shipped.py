@@ -18,7 +18,6 @@ from __future__ import annotations
 import argparse
 import datetime
 import json
-import platform
 import shlex
 import subprocess
 import sys
@@ -27,19 +26,9 @@ from pathlib import Path
 import numpy as np
 
 from halfcar_gym import agents
+from halfcar_gym.training import cpu_model
 
 DATA = Path(agents.__file__).resolve().parent / "data"
-
-
-def cpu_model() -> str:
-    """The CPU's model name (``/proc/cpuinfo``), else the platform's machine."""
-    try:
-        for line in Path("/proc/cpuinfo").read_text().splitlines():
-            if line.startswith("model name"):
-                return line.split(":", 1)[1].strip()
-    except OSError:
-        pass
-    return platform.machine()
 
 
 def curve_difference(run: Path, shipped: Path) -> float:

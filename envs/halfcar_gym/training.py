@@ -56,6 +56,7 @@ __all__ = [
     "TRAIN_SEED_BASE",
     "TrainResult",
     "algorithm_class",
+    "cpu_model",
     "env_kwargs_from_json",
     "env_kwargs_to_json",
     "hyperparams_path",
@@ -569,7 +570,8 @@ def train(
     writable_folder(out, f"out = {str(out)!r}")
     import gymnasium as gym
 
-    episode_steps = int(kw.get("max_episode_steps", gym.spec(env_id).kwargs.get("max_episode_steps", 1)))
+    spec_kw = dict(gym.spec(env_id).kwargs)  # the registered env's settings, beneath ours
+    episode_steps = int(kw.get("max_episode_steps", spec_kw.get("max_episode_steps", 1)))
     planned = planned_timesteps(algo, total, n_envs, algo_kw, episode_steps)
 
     timed_class = _timed_env_class()
@@ -645,7 +647,6 @@ def train(
     if norm is not None:
         venv.save(str(out / "vecnormalize.pkl"))
     # What the agent's env is, to rebuild it: the registered env's kwargs plus ours.
-    spec_kw = dict(gym.spec(env_id).kwargs)
     if action_mode == "gain":
         # The gain range as resolved for this run (its default is derived from the control
         # period), so that the agent's env stays the same if a default changes: read off the
@@ -778,6 +779,17 @@ def learner_threads(requested: int | None = None) -> tuple[int, str]:
     if env.isdigit() and int(env) >= 1:
         return int(env), "from OMP_NUM_THREADS"
     return 1, "the default, one per run"
+
+
+def cpu_model() -> str:
+    """The CPU's model name (``/proc/cpuinfo``), else the platform's machine: what timings name."""
+    try:
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            if line.startswith("model name"):
+                return line.split(":", 1)[1].strip()
+    except OSError:
+        pass
+    return platform.machine()
 
 
 def _cores() -> int:
